@@ -1,0 +1,32 @@
+//! Direct summation of softened self-gravity: the reference oracle for the tree.
+
+use super::softened_pair;
+use crate::particles::Vec3;
+use rayon::prelude::*;
+
+/// a_j = −G Σ_k m_k M(r_jk/h_jk) r_jk / r_jk³ and φ_j = −G Σ_k m_k g(r_jk/h_jk)/h_jk
+/// (eq. 6 second sum with the SPEC §4 sign; eq. 15 softening).
+pub fn direct(pos: &[Vec3], mass: &[f64], h: &[f64], g: f64, acc: &mut [Vec3], pot: &mut [f64]) {
+    acc.par_iter_mut().zip(pot.par_iter_mut()).enumerate().for_each(|(j, (a, phi))| {
+        let (mut ax, mut ay, mut az, mut p) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..pos.len() {
+            if k == j {
+                continue;
+            }
+            let dx = pos[j][0] - pos[k][0];
+            let dy = pos[j][1] - pos[k][1];
+            let dz = pos[j][2] - pos[k][2];
+            let r2 = dx * dx + dy * dy + dz * dz;
+            if r2 == 0.0 {
+                continue;
+            }
+            let (f, gp) = softened_pair(r2, 0.5 * (h[j] + h[k]));
+            ax -= mass[k] * f * dx;
+            ay -= mass[k] * f * dy;
+            az -= mass[k] * f * dz;
+            p -= mass[k] * gp;
+        }
+        *a = [g * ax, g * ay, g * az];
+        *phi = g * p;
+    });
+}

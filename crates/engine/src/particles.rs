@@ -1,0 +1,127 @@
+//! Structure-of-arrays particle state.  `Particles` holds what the integrator evolves;
+//! `Fields` holds what each force evaluation derives (scratch, recomputed every step).
+//! Internally the arrays are kept in Morton (tree) order; `id` maps back to the
+//! caller's order.
+
+use crate::error::{EngineError, Result};
+
+pub type Vec3 = [f64; 3];
+
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    pub pos: Vec<Vec3>,
+    pub vel: Vec<Vec3>,
+    pub mass: Vec<f64>,
+    pub h: Vec<f64>,
+    /// Free integer tag carried with each particle (e.g. its body of origin).
+    pub tag: Vec<i32>,
+    /// Index of the particle in the caller's order.
+    pub id: Vec<u32>,
+}
+
+/// Per-particle results of one force evaluation.
+#[derive(Clone, Debug, Default)]
+pub struct Fields {
+    pub rho: Vec<f64>,
+    pub pressure: Vec<f64>,
+    pub sound: Vec<f64>,
+    /// n_SPH of eq. 5 (counted in the sphere `NeighbourCount` selects).
+    pub n_sph: Vec<u32>,
+    /// Number of particles within 2h (for the benchmark's neighbour statistic).
+    pub n_2h: Vec<u32>,
+    /// Pressure + viscosity acceleration (eq. 6, first sum).
+    pub acc_hydro: Vec<Vec3>,
+    /// Gravitational acceleration (eq. 6, second sum).
+    pub acc_grav: Vec<Vec3>,
+    /// Gravitational potential per unit mass.
+    pub potential: Vec<f64>,
+    /// max_k |μ_jk| over approaching neighbours (for the viscous time-step limit).
+    pub max_mu: Vec<f64>,
+}
+
+impl Fields {
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            rho: vec![0.0; n],
+            pressure: vec![0.0; n],
+            sound: vec![0.0; n],
+            n_sph: vec![0; n],
+            n_2h: vec![0; n],
+            acc_hydro: vec![[0.0; 3]; n],
+            acc_grav: vec![[0.0; 3]; n],
+            potential: vec![0.0; n],
+            max_mu: vec![0.0; n],
+        }
+    }
+}
+
+fn check_finite3(name: &str, v: &[Vec3]) -> Result<()> {
+    if let Some(i) = v.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+        return Err(EngineError::invalid(format!("{name}[{i}] is not finite: {:?}", v[i])));
+    }
+    Ok(())
+}
+
+fn check_positive(name: &str, v: &[f64]) -> Result<()> {
+    if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        return Err(EngineError::invalid(format!("{name}[{i}] must be finite and > 0, got {}", v[i])));
+    }
+    Ok(())
+}
+
+impl Particles {
+    /// Builds a particle set, checking lengths, finiteness and positivity.
+    pub fn new(pos: Vec<Vec3>, vel: Vec<Vec3>, mass: Vec<f64>, h: Vec<f64>, tag: Vec<i32>) -> Result<Self> {
+        let n = pos.len();
+        if n < 2 {
+            return Err(EngineError::invalid(format!("need at least 2 particles, got {n}")));
+        }
+        if n > u32::MAX as usize / 2 {
+            return Err(EngineError::invalid(format!("too many particles: {n}")));
+        }
+        for (name, len) in [("velocities", vel.len()), ("masses", mass.len()), ("smoothing lengths", h.len()), ("tags", tag.len())] {
+            if len != n {
+                return Err(EngineError::invalid(format!("{name} has length {len}, positions has {n}")));
+            }
+        }
+        check_finite3("positions", &pos)?;
+        check_finite3("velocities", &vel)?;
+        check_positive("masses", &mass)?;
+        check_positive("smoothing lengths", &h)?;
+        let id = (0..n as u32).collect();
+        Ok(Self { pos, vel, mass, h, tag, id })
+    }
+
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Reorders every array by `order` (new[i] = old[order[i]]).
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let new: Vec<T> = order.iter().map(|&i| v[i as usize]).collect();
+            *v = new;
+        }
+        apply(&mut self.pos, order);
+        apply(&mut self.vel, order);
+        apply(&mut self.mass, order);
+        apply(&mut self.h, order);
+        apply(&mut self.tag, order);
+        apply(&mut self.id, order);
+    }
+
+    /// Copies a per-particle array from internal order into the caller's order.
+    pub fn to_caller_order<T: Copy + Default>(&self, v: &[T]) -> Vec<T> {
+        let mut out = vec![T::default(); v.len()];
+        for (i, &id) in self.id.iter().enumerate() {
+            out[id as usize] = v[i];
+        }
+        out
+    }
+}
