@@ -343,3 +343,42 @@ impl Simulation {
         diagnostics::compute(&self.particles, &self.fields, self.eos.as_ref(), self.params.sph.hydro, self.params.gravity.enabled)
     }
 }
+
+/// Pressure + viscosity accelerations of a snapshot whose density, pressure and sound
+/// speed are given (e.g. read from another code's output), in caller order.  The
+/// analysis uses it for eq. 17; h is not updated and no EOS is needed.
+pub fn hydro_accelerations(
+    particles: &Particles,
+    rho: &[f64],
+    pressure: &[f64],
+    sound: &[f64],
+    params: &Params,
+) -> Result<Vec<Vec3>> {
+    params.validate()?;
+    let n = particles.len();
+    for (name, v) in [("densities", rho), ("pressures", pressure), ("sound speeds", sound)] {
+        if v.len() != n {
+            return Err(EngineError::invalid(format!("{name} has length {}, positions has {n}", v.len())));
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(EngineError::invalid(format!("{name}[{i}] is not finite")));
+        }
+    }
+    if let Some(i) = rho.iter().position(|&x| x <= 0.0) {
+        return Err(EngineError::invalid(format!("densities[{i}] must be > 0, got {}", rho[i])));
+    }
+    let mut p = particles.clone();
+    let (order, keys) = morton_order(&p.pos);
+    p.permute(&order);
+    let tree = Tree::build(&p, &keys, params.tree.leaf_size, params.tree.group_size);
+    let count_factor = params.sph.count.radius_factor();
+    let lists = neighbours::build(&tree, &p, count_factor);
+    // p.id maps a sorted position to the caller's index.
+    let by_id = |v: &[f64]| -> Vec<f64> { p.id.iter().map(|&i| v[i as usize]).collect() };
+    let (rho_s, p_s, c_s) = (by_id(rho), by_id(pressure), by_id(sound));
+    let inp = sph::ForceInputs { pos: &p.pos, vel: &p.vel, mass: &p.mass, h: &p.h, rho: &rho_s, pressure: &p_s, sound: &c_s };
+    let mut acc = vec![[0.0; 3]; n];
+    let mut max_mu = vec![0.0; n];
+    sph::forces(&inp, &lists, &params.sph, &mut acc, &mut max_mu);
+    Ok(p.to_caller_order(&acc))
+}

@@ -1,1 +1,392 @@
+//! protoimpact._core: the thin PyO3 layer over protoimpact-engine.  numpy in and out,
+//! engine errors become Python exceptions here and only here, and the GIL is released
+//! while the engine runs.  Documentation for users lives in python/protoimpact/engine.py.
 
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use protoimpact_engine as engine;
+use protoimpact_engine::{EngineError, GravityMethod, NeighbourCount, Params, Particles, Polytrope, Vec3};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+create_exception!(_core, BreakdownError, PyRuntimeError, "The simulation reached a state it cannot continue from.");
+
+fn to_py(e: EngineError) -> PyErr {
+    match e {
+        EngineError::InvalidInput(m) => PyValueError::new_err(m),
+        EngineError::Breakdown(m) => BreakdownError::new_err(m),
+        EngineError::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
+    }
+}
+
+fn vec3s(name: &str, a: &PyReadonlyArray2<f64>) -> PyResult<Vec<Vec3>> {
+    let v = a.as_array();
+    if v.ncols() != 3 {
+        return Err(PyValueError::new_err(format!("{name} must have shape (N, 3), got {:?}", v.shape())));
+    }
+    Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
+fn vec1(a: &PyReadonlyArray1<f64>) -> Vec<f64> {
+    a.as_array().iter().copied().collect()
+}
+
+fn array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = v.iter().flat_map(|x| x.iter().copied()).collect();
+    let arr = numpy::ndarray::Array2::from_shape_vec((v.len(), 3), flat).expect("N x 3 by construction");
+    PyArray2::from_owned_array(py, arr)
+}
+
+/// Parses the parameter dictionary; unknown names and wrong types are errors.
+fn parse_params(d: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
+    let mut p = Params::default();
+    let Some(d) = d else { return Ok(p) };
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let f = || -> PyResult<f64> { v.extract::<f64>().map_err(|_| PyValueError::new_err(format!("parameter '{key}' must be a number"))) };
+        let b = || -> PyResult<bool> { v.extract::<bool>().map_err(|_| PyValueError::new_err(format!("parameter '{key}' must be a bool"))) };
+        let u = || -> PyResult<usize> { v.extract::<usize>().map_err(|_| PyValueError::new_err(format!("parameter '{key}' must be a non-negative integer"))) };
+        match key.as_str() {
+            "hydro" => p.sph.hydro = b()?,
+            "n_sph" => p.sph.n_sph = f()?,
+            "h_alpha" => p.sph.h_alpha = f()?,
+            "count" => {
+                let s: String = v.extract()?;
+                p.sph.count = match s.as_str() {
+                    "h" => NeighbourCount::WithinH,
+                    "2h" => NeighbourCount::Within2H,
+                    other => return Err(PyValueError::new_err(format!("parameter 'count' must be 'h' or '2h', got '{other}'"))),
+                }
+            }
+            "h_growth_max" => p.sph.h_growth_max = f()?,
+            "h_max" => p.sph.h_max = f()?,
+            "viscosity" => p.sph.viscosity = b()?,
+            "alpha" => p.sph.alpha = f()?,
+            "beta" => p.sph.beta = f()?,
+            "eta2" => p.sph.eta2 = f()?,
+            "gravity" => p.gravity.enabled = b()?,
+            "G" => p.gravity.g = f()?,
+            "gravity_method" => {
+                let s: String = v.extract()?;
+                p.gravity.method = match s.as_str() {
+                    "tree" => GravityMethod::Tree,
+                    "direct" => GravityMethod::Direct,
+                    other => return Err(PyValueError::new_err(format!("parameter 'gravity_method' must be 'tree' or 'direct', got '{other}'"))),
+                }
+            }
+            "theta" => p.gravity.theta = f()?,
+            "leaf_size" => p.tree.leaf_size = u()?,
+            "group_size" => p.tree.group_size = u()?,
+            "courant" => p.step.courant = f()?,
+            "accel" => p.step.accel = f()?,
+            "dt_max" => p.step.dt_max = f()?,
+            "dt_min" => p.step.dt_min = f()?,
+            other => return Err(PyValueError::new_err(format!("unknown parameter '{other}'"))),
+        }
+    }
+    p.validate().map_err(to_py)?;
+    Ok(p)
+}
+
+fn particles(
+    positions: PyReadonlyArray2<f64>,
+    velocities: PyReadonlyArray2<f64>,
+    masses: PyReadonlyArray1<f64>,
+    h: PyReadonlyArray1<f64>,
+    tags: Option<PyReadonlyArray1<i32>>,
+) -> PyResult<Particles> {
+    let pos = vec3s("positions", &positions)?;
+    let vel = vec3s("velocities", &velocities)?;
+    let n = pos.len();
+    let tag = match tags {
+        Some(t) => t.as_array().iter().copied().collect(),
+        None => vec![0; n],
+    };
+    Particles::new(pos, vel, vec1(&masses), vec1(&h), tag).map_err(to_py)
+}
+
+#[pyclass(module = "protoimpact._core")]
+struct Simulation {
+    inner: engine::Simulation,
+}
+
+#[pymethods]
+impl Simulation {
+    #[new]
+    #[pyo3(signature = (positions, velocities, masses, h, tags=None, *, gamma, k, time=0.0, params=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        positions: PyReadonlyArray2<f64>,
+        velocities: PyReadonlyArray2<f64>,
+        masses: PyReadonlyArray1<f64>,
+        h: PyReadonlyArray1<f64>,
+        tags: Option<PyReadonlyArray1<i32>>,
+        gamma: f64,
+        k: f64,
+        time: f64,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let p = particles(positions, velocities, masses, h, tags)?;
+        let params = parse_params(params)?;
+        let eos = Polytrope::new(k, gamma).map_err(to_py)?;
+        let inner = py.detach(|| engine::Simulation::new(p, params, Box::new(eos), time)).map_err(to_py)?;
+        Ok(Simulation { inner })
+    }
+
+    /// Rebuilds a simulation from `checkpoint()` output.
+    #[staticmethod]
+    #[pyo3(signature = (state, *, gamma, k, params=None))]
+    fn restore(py: Python<'_>, state: &Bound<'_, PyDict>, gamma: f64, k: f64, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let get = |name: &str| -> PyResult<Bound<'_, PyAny>> {
+            state.get_item(name)?.ok_or_else(|| PyValueError::new_err(format!("checkpoint is missing '{name}'")))
+        };
+        let p = particles(
+            get("positions")?.extract()?,
+            get("velocities")?.extract()?,
+            get("masses")?.extract()?,
+            get("h")?.extract()?,
+            Some(get("tags")?.extract()?),
+        )?;
+        let acc_hydro = vec3s("acc_hydro", &get("acc_hydro")?.extract()?)?;
+        let acc_grav = vec3s("acc_grav", &get("acc_grav")?.extract()?)?;
+        let n_sph: PyReadonlyArray1<u32> = get("n_sph")?.extract()?;
+        let cp = engine::Checkpoint {
+            particles: p,
+            acc_hydro,
+            acc_grav,
+            n_sph: n_sph.as_array().iter().copied().collect(),
+            time: get("time")?.extract()?,
+            dt: get("dt")?.extract()?,
+            steps: get("steps")?.extract()?,
+        };
+        let params = parse_params(params)?;
+        let eos = Polytrope::new(k, gamma).map_err(to_py)?;
+        let inner = py.detach(|| engine::Simulation::restore(cp, params, Box::new(eos))).map_err(to_py)?;
+        Ok(Simulation { inner })
+    }
+
+    /// Everything needed to continue bit for bit, as a dict of numpy arrays/scalars.
+    fn checkpoint<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.checkpoint();
+        let d = PyDict::new(py);
+        d.set_item("positions", array3(py, &c.particles.pos))?;
+        d.set_item("velocities", array3(py, &c.particles.vel))?;
+        d.set_item("masses", PyArray1::from_vec(py, c.particles.mass))?;
+        d.set_item("h", PyArray1::from_vec(py, c.particles.h))?;
+        d.set_item("tags", PyArray1::from_vec(py, c.particles.tag))?;
+        d.set_item("acc_hydro", array3(py, &c.acc_hydro))?;
+        d.set_item("acc_grav", array3(py, &c.acc_grav))?;
+        d.set_item("n_sph", PyArray1::from_vec(py, c.n_sph))?;
+        d.set_item("time", c.time)?;
+        d.set_item("dt", c.dt)?;
+        d.set_item("steps", c.steps)?;
+        Ok(d)
+    }
+
+    /// Advances to `t_end`.  Between steps the GIL is taken back to check for Ctrl-C
+    /// (raised as KeyboardInterrupt with the state at a step boundary) and, every
+    /// `every` steps, to call `callback(self)`; a callback returning False stops the
+    /// run early.  Returns True if `t_end` was reached.
+    #[pyo3(signature = (t_end, callback=None, every=1))]
+    fn advance_to(slf: &Bound<'_, Self>, t_end: f64, callback: Option<Bound<'_, PyAny>>, every: usize) -> PyResult<bool> {
+        let py = slf.py();
+        if !t_end.is_finite() {
+            return Err(PyValueError::new_err(format!("t_end must be finite, got {t_end}")));
+        }
+        let every = every.max(1);
+        loop {
+            let done = {
+                let mut this = slf.borrow_mut();
+                let sim = &mut this.inner;
+                py.detach(|| -> Result<bool, EngineError> {
+                    for _ in 0..every {
+                        if sim.time >= t_end {
+                            return Ok(true);
+                        }
+                        let remaining = t_end - sim.time;
+                        let limit = if remaining < 2.0 * sim.dt && remaining > sim.dt { 0.5 * remaining } else { remaining };
+                        let last = sim.dt >= remaining;
+                        sim.step(limit)?;
+                        if last {
+                            sim.time = t_end;
+                        }
+                    }
+                    Ok(sim.time >= t_end)
+                })
+                .map_err(to_py)?
+            };
+            py.check_signals()?;
+            if let Some(cb) = &callback {
+                let keep_going = cb.call1((slf,))?;
+                if !keep_going.is_none() && !keep_going.is_truthy()? {
+                    return Ok(false);
+                }
+            }
+            if done {
+                return Ok(true);
+            }
+        }
+    }
+
+    /// Takes `n` steps (each at the adaptive step size).
+    #[pyo3(signature = (n=1))]
+    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
+        for _ in 0..n {
+            let sim = &mut self.inner;
+            py.detach(|| sim.step(f64::INFINITY)).map_err(to_py)?;
+            py.check_signals()?;
+        }
+        Ok(())
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time
+    }
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps
+    }
+    fn __len__(&self) -> usize {
+        self.inner.particles.len()
+    }
+
+    /// Per-particle array `name`, in the caller's order.
+    fn array<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let p = &self.inner.particles;
+        let f = &self.inner.fields;
+        let v3 = |v: &[Vec3]| array3(py, &p.to_caller_order(v)).into_any();
+        let v1 = |v: &[f64]| PyArray1::from_vec(py, p.to_caller_order(v)).into_any();
+        Ok(match name {
+            "positions" => v3(&p.pos),
+            "velocities" => v3(&p.vel),
+            "masses" => v1(&p.mass),
+            "h" => v1(&p.h),
+            "tags" => PyArray1::from_vec(py, p.to_caller_order(&p.tag)).into_any(),
+            "density" => v1(&f.rho),
+            "pressure" => v1(&f.pressure),
+            "sound_speed" => v1(&f.sound),
+            "n_sph" => PyArray1::from_vec(py, p.to_caller_order(&f.n_sph)).into_any(),
+            "n_2h" => PyArray1::from_vec(py, p.to_caller_order(&f.n_2h)).into_any(),
+            "acc_hydro" => v3(&f.acc_hydro),
+            "acc_grav" => v3(&f.acc_grav),
+            "potential" => v1(&f.potential),
+            "max_mu" => v1(&f.max_mu),
+            other => return Err(PyValueError::new_err(format!("unknown array '{other}'"))),
+        })
+    }
+
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.inner.diagnostics();
+        let out = PyDict::new(py);
+        out.set_item("kinetic", d.kinetic)?;
+        out.set_item("internal", d.internal)?;
+        out.set_item("gravitational", d.gravitational)?;
+        out.set_item("total", d.total_energy())?;
+        out.set_item("momentum", d.momentum.to_vec())?;
+        out.set_item("angular_momentum", d.angular_momentum.to_vec())?;
+        Ok(out)
+    }
+
+    fn timers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.inner.timers;
+        let out = PyDict::new(py);
+        out.set_item("tree", t.tree)?;
+        out.set_item("neighbours", t.neighbours)?;
+        out.set_item("density", t.density)?;
+        out.set_item("hydro", t.hydro)?;
+        out.set_item("gravity", t.gravity)?;
+        out.set_item("integrate", t.integrate)?;
+        out.set_item("evaluations", t.evaluations)?;
+        let g = &self.inner.gravity_stats;
+        out.set_item("gravity_cells_per_particle", g.cells_per_particle)?;
+        out.set_item("gravity_particles_per_particle", g.particles_per_particle)?;
+        Ok(out)
+    }
+
+    fn reset_timers(&mut self) {
+        self.inner.timers = engine::Timers::default();
+    }
+}
+
+/// Pressure + viscosity acceleration for a snapshot with given ρ, P and c (eq. 17 of
+/// the analysis), without advancing anything.
+#[pyfunction]
+#[pyo3(signature = (positions, velocities, masses, h, density, pressure, sound_speed, params=None))]
+#[allow(clippy::too_many_arguments)]
+fn hydro_accelerations<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<f64>,
+    velocities: PyReadonlyArray2<f64>,
+    masses: PyReadonlyArray1<f64>,
+    h: PyReadonlyArray1<f64>,
+    density: PyReadonlyArray1<f64>,
+    pressure: PyReadonlyArray1<f64>,
+    sound_speed: PyReadonlyArray1<f64>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = particles(positions, velocities, masses, h, None)?;
+    let params = parse_params(params)?;
+    let (rho, pr, c) = (vec1(&density), vec1(&pressure), vec1(&sound_speed));
+    let acc = py.detach(|| engine::hydro_accelerations(&p, &rho, &pr, &c, &params)).map_err(to_py)?;
+    Ok(array3(py, &acc))
+}
+
+/// Direct-summation softened gravity (the oracle): (accelerations, potentials).
+#[pyfunction]
+#[pyo3(signature = (positions, masses, h, g=1.0, targets=None))]
+fn direct_gravity<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<f64>,
+    masses: PyReadonlyArray1<f64>,
+    h: PyReadonlyArray1<f64>,
+    g: f64,
+    targets: Option<PyReadonlyArray1<i64>>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let pos = vec3s("positions", &positions)?;
+    let n = pos.len();
+    let vel = vec![[0.0; 3]; n];
+    let p = Particles::new(pos, vel, vec1(&masses), vec1(&h), vec![0; n]).map_err(to_py)?;
+    if !(g.is_finite() && g > 0.0) {
+        return Err(PyValueError::new_err(format!("G must be finite and > 0, got {g}")));
+    }
+    let targets: Vec<usize> = match targets {
+        None => (0..n).collect(),
+        Some(t) => t
+            .as_array()
+            .iter()
+            .map(|&i| {
+                if i >= 0 && (i as usize) < n {
+                    Ok(i as usize)
+                } else {
+                    Err(PyValueError::new_err(format!("target index {i} out of range 0..{n}")))
+                }
+            })
+            .collect::<PyResult<_>>()?,
+    };
+    let (acc, pot) = py.detach(|| engine::gravity::direct::direct_at(&p.pos, &p.mass, &p.h, g, &targets));
+    Ok((array3(py, &acc), PyArray1::from_vec(py, pot)))
+}
+
+/// Number of threads the engine's pool uses.
+#[pyfunction]
+fn num_threads() -> usize {
+    rayon::current_num_threads()
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Simulation>()?;
+    m.add_function(wrap_pyfunction!(hydro_accelerations, m)?)?;
+    m.add_function(wrap_pyfunction!(direct_gravity, m)?)?;
+    m.add_function(wrap_pyfunction!(num_threads, m)?)?;
+    m.add("BreakdownError", m.py().get_type::<BreakdownError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

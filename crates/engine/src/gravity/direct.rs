@@ -7,26 +7,37 @@ use rayon::prelude::*;
 /// a_j = −G Σ_k m_k M(r_jk/h_jk) r_jk / r_jk³ and φ_j = −G Σ_k m_k g(r_jk/h_jk)/h_jk
 /// (eq. 6 second sum with the SPEC §4 sign; eq. 15 softening).
 pub fn direct(pos: &[Vec3], mass: &[f64], h: &[f64], g: f64, acc: &mut [Vec3], pot: &mut [f64]) {
-    acc.par_iter_mut().zip(pot.par_iter_mut()).enumerate().for_each(|(j, (a, phi))| {
-        let (mut ax, mut ay, mut az, mut p) = (0.0, 0.0, 0.0, 0.0);
-        for k in 0..pos.len() {
-            if k == j {
-                continue;
+    let all: Vec<usize> = (0..pos.len()).collect();
+    let (a, p) = direct_at(pos, mass, h, g, &all);
+    acc.copy_from_slice(&a);
+    pot.copy_from_slice(&p);
+}
+
+/// Direct summation for a subset of receiving particles (`targets`) against all
+/// sources: the oracle on a sample when N² is too expensive.
+pub fn direct_at(pos: &[Vec3], mass: &[f64], h: &[f64], g: f64, targets: &[usize]) -> (Vec<Vec3>, Vec<f64>) {
+    targets
+        .par_iter()
+        .map(|&j| {
+            let (mut ax, mut ay, mut az, mut p) = (0.0, 0.0, 0.0, 0.0);
+            for k in 0..pos.len() {
+                if k == j {
+                    continue;
+                }
+                let dx = pos[j][0] - pos[k][0];
+                let dy = pos[j][1] - pos[k][1];
+                let dz = pos[j][2] - pos[k][2];
+                let r2 = dx * dx + dy * dy + dz * dz;
+                if r2 == 0.0 {
+                    continue;
+                }
+                let (f, gp) = softened_pair(r2, 0.5 * (h[j] + h[k]));
+                ax -= mass[k] * f * dx;
+                ay -= mass[k] * f * dy;
+                az -= mass[k] * f * dz;
+                p -= mass[k] * gp;
             }
-            let dx = pos[j][0] - pos[k][0];
-            let dy = pos[j][1] - pos[k][1];
-            let dz = pos[j][2] - pos[k][2];
-            let r2 = dx * dx + dy * dy + dz * dz;
-            if r2 == 0.0 {
-                continue;
-            }
-            let (f, gp) = softened_pair(r2, 0.5 * (h[j] + h[k]));
-            ax -= mass[k] * f * dx;
-            ay -= mass[k] * f * dy;
-            az -= mass[k] * f * dz;
-            p -= mass[k] * gp;
-        }
-        *a = [g * ax, g * ay, g * az];
-        *phi = g * p;
-    });
+            ([g * ax, g * ay, g * az], g * p)
+        })
+        .unzip()
 }

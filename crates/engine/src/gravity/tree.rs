@@ -9,7 +9,8 @@
 //! exactly Newtonian; everything else is opened down to leaves and summed directly
 //! with the eq. 15 softening.
 
-use super::{softened_pair, GravityStats};
+use super::GravityStats;
+use wide::{f64x8, CmpEq, CmpGe, CmpLt};
 use crate::particles::{Particles, Vec3};
 use crate::tree::{box_box_dist2, point_box_dist2, split_by_lengths, Tree};
 use rayon::prelude::*;
@@ -28,7 +29,6 @@ struct Scratch {
     pz: Vec<f64>,
     pm: Vec<f64>,
     ph: Vec<f64>,
-    pidx: Vec<u32>,
 }
 
 impl Scratch {
@@ -43,7 +43,6 @@ impl Scratch {
         self.pz.clear();
         self.pm.clear();
         self.ph.clear();
-        self.pidx.clear();
     }
 }
 
@@ -80,7 +79,6 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
                         s.pz.push(p.pos[k][2]);
                         s.pm.push(p.mass[k]);
                         s.ph.push(p.h[k]);
-                        s.pidx.push(k as u32);
                     }
                     i = n.next as usize;
                 } else {
@@ -88,7 +86,7 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
                 }
             }
             for (local, j) in gn.range().enumerate() {
-                let (a, phi) = evaluate(s, j, &p.pos[j], p.h[j]);
+                let (a, phi) = evaluate(s, &p.pos[j], p.h[j]);
                 acc_g[local] = [g * a[0], g * a[1], g * a[2]];
                 pot_g[local] = g * phi;
             }
@@ -102,46 +100,172 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
     }
 }
 
-/// Sums one particle's interaction list (G = 1).
+/// Lanes of the vectorised loops: independent partial sums that LLVM maps onto SIMD
+/// registers (a strict left-to-right f64 sum cannot be vectorised).  The summation
+/// order is fixed, so results stay bitwise reproducible.
+const LANES: usize = 8;
+
+/// Multipole term: φ = −M/r − rᵀQr/(2r⁵); a = −M r/r³ + Q r/r⁵ − (5/2)(rᵀQr) r/r⁷.
+#[inline(always)]
+fn cell_term(dx: f64, dy: f64, dz: f64, m: f64, q: [f64; 6]) -> [f64; 4] {
+    let r2 = dx * dx + dy * dy + dz * dz;
+    let inv_r2 = 1.0 / r2;
+    let inv_r = inv_r2.sqrt();
+    let inv_r3 = inv_r * inv_r2;
+    let inv_r5 = inv_r3 * inv_r2;
+    let qx = q[0] * dx + q[3] * dy + q[4] * dz;
+    let qy = q[3] * dx + q[1] * dy + q[5] * dz;
+    let qz = q[4] * dx + q[5] * dy + q[2] * dz;
+    let rqr = dx * qx + dy * qy + dz * qz;
+    let radial = -m * inv_r3 - 2.5 * rqr * inv_r5 * inv_r2;
+    [radial * dx + qx * inv_r5, radial * dy + qy * inv_r5, radial * dz + qz * inv_r5, -(m * inv_r + 0.5 * rqr * inv_r5)]
+}
+
+/// Particle term: softened (eq. 15) inside 2h_jk, Newtonian outside, without branches;
+/// a coincident particle (the receiver itself) contributes nothing.
+#[inline(always)]
+fn particle_term(dx: f64, dy: f64, dz: f64, m: f64, hjk: f64) -> [f64; 4] {
+    let r2 = dx * dx + dy * dy + dz * dz;
+    let same = r2 == 0.0;
+    let r2s = if same { 1.0 } else { r2 };
+    let m = if same { 0.0 } else { m };
+    let (f, gp) = softened_pair_branchless(r2s, hjk);
+    [-m * f * dx, -m * f * dy, -m * f * dz, -m * gp]
+}
+
+/// SIMD multipole term for 8 cells (same formula as `cell_term`).
+#[inline(always)]
+fn cell_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, q: &[[f64; 6]]) -> [f64x8; 4] {
+    let qk = |k: usize| f64x8::from([q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k]]);
+    let (q0, q1, q2, q3, q4, q5) = (qk(0), qk(1), qk(2), qk(3), qk(4), qk(5));
+    let r2 = dx * dx + dy * dy + dz * dz;
+    let inv_r2 = f64x8::ONE / r2;
+    let inv_r = inv_r2.sqrt();
+    let inv_r3 = inv_r * inv_r2;
+    let inv_r5 = inv_r3 * inv_r2;
+    let qx = q0 * dx + q3 * dy + q4 * dz;
+    let qy = q3 * dx + q1 * dy + q5 * dz;
+    let qz = q4 * dx + q5 * dy + q2 * dz;
+    let rqr = dx * qx + dy * qy + dz * qz;
+    let radial = -(m * inv_r3) - f64x8::splat(2.5) * rqr * inv_r5 * inv_r2;
+    [radial * dx + qx * inv_r5, radial * dy + qy * inv_r5, radial * dz + qz * inv_r5, -(m * inv_r + f64x8::splat(0.5) * rqr * inv_r5)]
+}
+
+/// SIMD particle term for 8 sources (same formula as `particle_term`).
+#[inline(always)]
+fn particle_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, hjk: f64x8) -> [f64x8; 4] {
+    let one = f64x8::ONE;
+    let r2 = dx * dx + dy * dy + dz * dz;
+    let same = r2.simd_eq(f64x8::ZERO);
+    let r2 = same.select(one, r2);
+    let m = same.select(f64x8::ZERO, m);
+    let inv_r = one / r2.sqrt();
+    let r = r2 * inv_r;
+    let inv_h = one / hjk;
+    let q = r * inv_h;
+    let q2 = q * q;
+    let q3 = q2 * q;
+    let c = f64x8::splat;
+    let m_in = q3 * (c(4.0 / 3.0) + q2 * (c(-6.0 / 5.0) + c(0.5) * q));
+    let m_mid = c(-1.0 / 15.0) + q3 * (c(8.0 / 3.0) + q * (c(-3.0) + q * (c(6.0 / 5.0) - q * c(1.0 / 6.0))));
+    let g_in = c(7.0 / 5.0) + q2 * (c(-2.0 / 3.0) + q2 * (c(3.0 / 10.0) - q * c(0.1)));
+    let g_mid = c(8.0 / 5.0) - one / (c(15.0) * q) + q2 * (c(-4.0 / 3.0) + q * (one + q * (c(-3.0 / 10.0) + q * c(1.0 / 30.0))));
+    let inner = q.simd_lt(one);
+    let outer = q.simd_ge(c(2.0));
+    let mq = outer.select(one, inner.select(m_in, m_mid));
+    let g = outer.select(inv_r, inv_h * inner.select(g_in, g_mid));
+    let f = m * mq * inv_r * inv_r * inv_r;
+    [-(f * dx), -(f * dy), -(f * dz), -(m * g)]
+}
+
+#[inline(always)]
+fn load(v: &[f64]) -> f64x8 {
+    f64x8::from(<[f64; LANES]>::try_from(v).expect("chunk of LANES"))
+}
+
+/// Sums one particle's interaction list (G = 1): full chunks of 8 with SIMD, the
+/// remainder scalar.  The summation order is fixed, so results are reproducible.
 #[inline]
-fn evaluate(s: &Scratch, j: usize, x: &Vec3, hj: f64) -> (Vec3, f64) {
-    let (mut ax, mut ay, mut az, mut phi) = (0.0, 0.0, 0.0, 0.0);
-    // Multipoles: φ = −M/r − rᵀQr/(2r⁵); a = −M r/r³ + Q r/r⁵ − (5/2)(rᵀQr) r/r⁷.
-    for c in 0..s.cx.len() {
-        let dx = x[0] - s.cx[c];
-        let dy = x[1] - s.cy[c];
-        let dz = x[2] - s.cz[c];
-        let r2 = dx * dx + dy * dy + dz * dz;
-        let inv_r2 = 1.0 / r2;
-        let inv_r = inv_r2.sqrt();
-        let inv_r3 = inv_r * inv_r2;
-        let inv_r5 = inv_r3 * inv_r2;
-        let q = &s.cq[c];
-        let qx = q[0] * dx + q[3] * dy + q[4] * dz;
-        let qy = q[3] * dx + q[1] * dy + q[5] * dz;
-        let qz = q[4] * dx + q[5] * dy + q[2] * dz;
-        let rqr = dx * qx + dy * qy + dz * qz;
-        let m = s.cm[c];
-        let radial = -m * inv_r3 - 2.5 * rqr * inv_r5 * inv_r2;
-        ax += radial * dx + qx * inv_r5;
-        ay += radial * dy + qy * inv_r5;
-        az += radial * dz + qz * inv_r5;
-        phi -= m * inv_r + 0.5 * rqr * inv_r5;
-    }
-    for k in 0..s.px.len() {
-        let dx = x[0] - s.px[k];
-        let dy = x[1] - s.py[k];
-        let dz = x[2] - s.pz[k];
-        let r2 = dx * dx + dy * dy + dz * dz;
-        if s.pidx[k] as usize == j || r2 == 0.0 {
-            continue;
+fn evaluate(s: &Scratch, x: &Vec3, hj: f64) -> (Vec3, f64) {
+    let (x0, y0, z0) = (f64x8::splat(x[0]), f64x8::splat(x[1]), f64x8::splat(x[2]));
+    let mut acc = [f64x8::ZERO; 4];
+    let nc = s.cx.len();
+    let full = nc - nc % LANES;
+    for i in (0..full).step_by(LANES) {
+        let r = i..i + LANES;
+        let t = cell_term_x8(x0 - load(&s.cx[r.clone()]), y0 - load(&s.cy[r.clone()]), z0 - load(&s.cz[r.clone()]), load(&s.cm[r.clone()]), &s.cq[r]);
+        for c in 0..4 {
+            acc[c] += t[c];
         }
-        let (f, gp) = softened_pair(r2, 0.5 * (hj + s.ph[k]));
-        let m = s.pm[k];
-        ax -= m * f * dx;
-        ay -= m * f * dy;
-        az -= m * f * dz;
-        phi -= m * gp;
     }
-    ([ax, ay, az], phi)
+    let mut tail = [0.0f64; 4];
+    for i in full..nc {
+        let t = cell_term(x[0] - s.cx[i], x[1] - s.cy[i], x[2] - s.cz[i], s.cm[i], s.cq[i]);
+        for c in 0..4 {
+            tail[c] += t[c];
+        }
+    }
+    let np = s.px.len();
+    let full = np - np % LANES;
+    let hj8 = f64x8::splat(hj);
+    let half = f64x8::splat(0.5);
+    for i in (0..full).step_by(LANES) {
+        let r = i..i + LANES;
+        let t = particle_term_x8(
+            x0 - load(&s.px[r.clone()]),
+            y0 - load(&s.py[r.clone()]),
+            z0 - load(&s.pz[r.clone()]),
+            load(&s.pm[r.clone()]),
+            half * (hj8 + load(&s.ph[r])),
+        );
+        for c in 0..4 {
+            acc[c] += t[c];
+        }
+    }
+    for i in full..np {
+        let t = particle_term(x[0] - s.px[i], x[1] - s.py[i], x[2] - s.pz[i], s.pm[i], 0.5 * (hj + s.ph[i]));
+        for c in 0..4 {
+            tail[c] += t[c];
+        }
+    }
+    let total = |c: usize| acc[c].reduce_add() + tail[c];
+    ([total(0), total(1), total(2)], total(3))
+}
+
+/// `softened_pair` with both kernel branches evaluated and selected, for SIMD.
+#[inline(always)]
+fn softened_pair_branchless(r2: f64, hjk: f64) -> (f64, f64) {
+    let inv_r = 1.0 / r2.sqrt();
+    let r = r2 * inv_r;
+    let inv_h = 1.0 / hjk;
+    let q = r * inv_h;
+    let q2 = q * q;
+    let q3 = q2 * q;
+    let m_in = q3 * (4.0 / 3.0 + q2 * (-6.0 / 5.0 + 0.5 * q));
+    let m_mid = -1.0 / 15.0 + q3 * (8.0 / 3.0 + q * (-3.0 + q * (6.0 / 5.0 - q / 6.0)));
+    let g_in = 7.0 / 5.0 + q2 * (-2.0 / 3.0 + q2 * (3.0 / 10.0 - q / 10.0));
+    let g_mid = 8.0 / 5.0 - 1.0 / (15.0 * q) + q2 * (-4.0 / 3.0 + q * (1.0 + q * (-3.0 / 10.0 + q / 30.0)));
+    let inner = q < 1.0;
+    let outer = q >= 2.0;
+    let m = if outer { 1.0 } else if inner { m_in } else { m_mid };
+    let g = if outer { inv_r } else { inv_h * if inner { g_in } else { g_mid } };
+    (m * inv_r * inv_r * inv_r, g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gravity::softened_pair;
+
+    #[test]
+    fn branchless_pair_equals_reference() {
+        for i in 1..500 {
+            let r = i as f64 * 0.011;
+            let h = 0.7;
+            let (f0, g0) = softened_pair(r * r, h);
+            let (f1, g1) = softened_pair_branchless(r * r, h);
+            assert!((f0 - f1).abs() <= 1e-12 * f0.abs(), "r={r}: {f0} vs {f1}");
+            assert!((g0 - g1).abs() <= 1e-12 * g0.abs(), "r={r}: {g0} vs {g1}");
+        }
+    }
 }

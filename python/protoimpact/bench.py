@@ -1,0 +1,162 @@
+"""`protoimpact bench`: the engine benchmark of the engine issue.
+
+Times full steps for two spheres of 20 : 1.2 particles (1 M⊕ target, 0.06 M⊕
+impactor at contact distance), split by phase, for both neighbour conventions:
+the paper's (N_SPH = 32 counted within h, ~256 neighbours within 2h) and the
+common one (N_SPH = 50 within 2h).  Each configuration runs in a fresh process
+so that its peak memory is its own.  The gravity error is measured against
+direct summation on a random sample of particles.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import resource
+import statistics
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+CONVENTIONS = {
+    "paper": {"count": "h", "n_sph": 32.0},
+    "2h": {"count": "2h", "n_sph": 50.0},
+}
+
+
+def two_spheres(n: int, count: str, n_sph: float, seed: int = 1) -> dict[str, np.ndarray]:
+    """Uniform-density target (R = 1, M = 1) and impactor (R = 0.06^¼, M = 0.06),
+    touching, at rest, equal particle masses, h set for ``n_sph`` neighbours."""
+    rng = np.random.default_rng(seed)
+    n_i = round(n * 1.2 / 21.2)
+    n_t = n - n_i
+    r_i = 0.06 ** 0.25
+    factor = 1.0 if count == "h" else 2.0
+    parts = []
+    for count_body, radius, centre, tag in ((n_t, 1.0, (0.0, 0.0, 0.0), 0), (n_i, r_i, (1.0 + r_i, 0.3, 0.0), 1)):
+        d = rng.normal(size=(count_body, 3))
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        r = radius * rng.random(count_body) ** (1.0 / 3.0)
+        pos = d * r[:, None] + np.asarray(centre)
+        h = radius * (n_sph / count_body) ** (1.0 / 3.0) / factor
+        parts.append((pos, np.full(count_body, h), np.full(count_body, tag, dtype=np.int32)))
+    pos = np.concatenate([p[0] for p in parts])
+    return {
+        "positions": pos,
+        "velocities": np.zeros_like(pos),
+        "masses": np.full(n, 1.06 / n),
+        "h": np.concatenate([p[1] for p in parts]),
+        "tags": np.concatenate([p[2] for p in parts]),
+    }
+
+
+def measure(n: int, convention: str, steps: int, sample: int) -> dict[str, Any]:
+    """Benchmarks one configuration in this process."""
+    from . import engine
+    from .polytrope import polytropic_k
+
+    conv = CONVENTIONS[convention]
+    ic = two_spheres(n, conv["count"], conv["n_sph"])
+    sim = engine.Simulation(ic["positions"], ic["velocities"], ic["masses"], ic["h"], ic["tags"],
+                            gamma=4.0, K=polytropic_k(4.0), **conv)
+    sim.step(2)  # let h settle towards eq. 5's target
+    sim.reset_timers()
+    times = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        sim.step(1)
+        times.append(time.perf_counter() - t0)
+    timers = sim.timers()
+    phases = {k: timers[k] / steps for k in ("tree", "neighbours", "density", "hydro", "gravity", "integrate")}
+    rng = np.random.default_rng(7)
+    idx = rng.choice(n, size=min(sample, n), replace=False)
+    acc_ref, _ = engine.direct_gravity(sim.positions, sim.masses, sim.h, 1.0, idx)
+    acc_tree = sim.acc_grav[idx]
+    err = np.linalg.norm(acc_tree - acc_ref, axis=1) / np.linalg.norm(acc_ref, axis=1)
+    n_2h = sim.n_2h
+    return {
+        "N": n,
+        "convention": convention,
+        "count": conv["count"],
+        "n_sph_target": conv["n_sph"],
+        "steps_timed": steps,
+        "step_s": statistics.median(times),
+        "step_s_min": min(times),
+        "phases": phases,
+        "neighbours": float(n_2h.mean()),
+        "neighbours_within_h": float(sim.n_sph.mean()) if conv["count"] == "h" else None,
+        "gravity_interactions_per_particle": timers["gravity_cells_per_particle"] + timers["gravity_particles_per_particle"],
+        "gravity_cells_per_particle": timers["gravity_cells_per_particle"],
+        "gravity_particles_per_particle": timers["gravity_particles_per_particle"],
+        "gravity_rms_error": float(np.sqrt(np.mean(err ** 2))),
+        "gravity_error_sample": int(len(idx)),
+        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "threads": engine.num_threads(),
+    }
+
+
+def _child(args, queue):
+    try:
+        queue.put(measure(*args))
+    except BaseException as exc:  # report, never hang the parent
+        queue.put({"error": repr(exc)})
+
+
+def run(sizes: list[int], conventions: list[str], steps: int, sample: int, progress=None) -> list[dict[str, Any]]:
+    ctx = mp.get_context("spawn")
+    rows = []
+    for n in sizes:
+        for conv in conventions:
+            if progress:
+                progress(f"N = {n:,}, {conv} convention ...")
+            q = ctx.Queue()
+            n_steps = steps if n <= 50_000 else max(3, steps // 4)
+            proc = ctx.Process(target=_child, args=((n, conv, n_steps, sample), q))
+            proc.start()
+            row = q.get()
+            proc.join()
+            if "error" in row:
+                raise RuntimeError(f"benchmark N={n} {conv} failed: {row['error']}")
+            rows.append(row)
+    # O(N log N) check: cost ratio between consecutive sizes of the same convention.
+    for conv in conventions:
+        mine = [r for r in rows if r["convention"] == conv]
+        for a, b in zip(mine, mine[1:]):
+            b[f"cost_ratio_vs_{a['N']}"] = b["step_s"] / a["step_s"]
+    return rows
+
+
+def format_table(rows: list[dict[str, Any]]) -> str:
+    head = (f"{'N':>8} {'conv':>5} {'nb(2h)':>7} {'step ms':>8} {'tree':>6} {'neigh':>6} {'dens':>6} "
+            f"{'hydro':>6} {'grav':>6} {'integ':>6} {'g-int/p':>8} {'g-rms':>8} {'MiB':>7} {'thr':>3}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        p = r["phases"]
+        lines.append(
+            f"{r['N']:>8} {r['convention']:>5} {r['neighbours']:>7.1f} {1e3 * r['step_s']:>8.1f} "
+            f"{1e3 * p['tree']:>6.1f} {1e3 * p['neighbours']:>6.1f} {1e3 * p['density']:>6.1f} "
+            f"{1e3 * p['hydro']:>6.1f} {1e3 * p['gravity']:>6.1f} {1e3 * p['integrate']:>6.1f} "
+            f"{r['gravity_interactions_per_particle']:>8.0f} {r['gravity_rms_error']:>8.1e} "
+            f"{r['peak_rss_mib']:>7.0f} {r['threads']:>3}")
+    for r in rows:
+        for k, v in r.items():
+            if k.startswith("cost_ratio_vs_"):
+                lines.append(f"cost ratio N={r['N']:,} / N={int(k.rsplit('_', 1)[1]):,} ({r['convention']}): {v:.2f}")
+    lines.append("phase columns: milliseconds per step; nb(2h): mean neighbours within 2h; "
+                 "g-int/p: gravity interactions per particle; g-rms: rms relative gravity error vs direct")
+    return "\n".join(lines)
+
+
+def write_json(rows: list[dict[str, Any]], path: str) -> None:
+    import os
+    import platform
+    from . import __version__
+
+    doc = {"protoimpact_version": __version__, "machine": platform.machine(), "python": sys.version.split()[0],
+           "cpu_count": os.cpu_count(), "results": rows}
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as f:
+        json.dump(doc, f, indent=2)
+    os.replace(tmp, path)
