@@ -9,6 +9,11 @@ fn main() {
     let paper = args.get(2).map(|s| s != "2h").unwrap_or(true);
     let steps: usize = args.get(3).map(|s| s.parse().expect("steps")).unwrap_or(10);
     let mut params = Params::default();
+    // Shape overrides for tuning: PI_LEAF, PI_GROUP, PI_THETA.
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    if let Some(v) = env("PI_LEAF") { params.tree.leaf_size = v as usize; }
+    if let Some(v) = env("PI_GROUP") { params.tree.group_size = v as usize; }
+    if let Some(v) = env("PI_THETA") { params.gravity.theta = v; }
     let (n_within, factor) = if paper { (32.0, 1.0) } else { (50.0, 2.0) };
     if !paper {
         params.sph.count = NeighbourCount::Within2H;

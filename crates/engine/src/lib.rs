@@ -14,6 +14,7 @@ pub mod neighbours;
 pub mod params;
 pub mod particles;
 pub mod sample;
+pub mod simd;
 pub mod simulation;
 pub mod sph;
 pub mod tree;

@@ -7,6 +7,8 @@
 use crate::particles::Particles;
 use crate::tree::{box_box_dist2, point_box_dist2, Tree};
 use rayon::prelude::*;
+use crate::simd::{f64x8, load, recip, LANES};
+use wide::CmpLt;
 
 /// Compressed neighbour lists: the neighbours of particle j are
 /// `indices[offsets[j]..offsets[j+1]]`, in tree order.
@@ -35,16 +37,85 @@ pub fn reach(h_j: f64, h_k: f64, count_factor: f64) -> f64 {
     h_j + ((count_factor - 1.0) * h_j).max(h_k)
 }
 
-/// Builds the lists with a group walk: each group collects the leaves within its
-/// reach once, then each particle of the group filters leaf boxes and particles.
-pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> NeighbourLists {
-    let per_group: Vec<(Vec<u32>, Vec<u32>)> = tree
+/// What the neighbour pass computes besides the lists: the density of eq. 4 and the
+/// counts of eq. 5, from the same distances (DESIGN: gather once, reuse).
+#[derive(Clone, Debug, Default)]
+pub struct DensityPass {
+    pub rho: Vec<f64>,
+    pub n_sph: Vec<u32>,
+    pub n_2h: Vec<u32>,
+}
+
+#[derive(Default)]
+struct Candidates {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    h: Vec<f64>,
+    m: Vec<f64>,
+    idx: Vec<u32>,
+}
+
+impl Candidates {
+    fn clear(&mut self) {
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+        self.h.clear();
+        self.m.clear();
+        self.idx.clear();
+    }
+    fn push(&mut self, p: &Particles, k: usize) {
+        self.x.push(p.pos[k][0]);
+        self.y.push(p.pos[k][1]);
+        self.z.push(p.pos[k][2]);
+        self.h.push(p.h[k]);
+        self.m.push(p.mass[k]);
+        self.idx.push(k as u32);
+    }
+    /// Pads to a multiple of LANES with far-away massless entries that match nothing.
+    fn pad(&mut self) {
+        while self.x.len() % LANES != 0 {
+            self.x.push(f64::INFINITY);
+            self.y.push(0.0);
+            self.z.push(0.0);
+            self.h.push(1.0);
+            self.m.push(0.0);
+            self.idx.push(u32::MAX);
+        }
+    }
+}
+
+/// M4 kernel shape (eq. 3 without 1/4πh³) for 8 values of q, 0 beyond q = 2.
+#[inline(always)]
+fn w_shape_x8(q: f64x8) -> f64x8 {
+    let c = f64x8::splat;
+    let inner = (c(3.0) * q - c(6.0)) * q * q + c(4.0);
+    let t = (c(2.0) - q).max(f64x8::ZERO);
+    let outer = t * t * t;
+    q.simd_lt(f64x8::ONE).select(inner, outer)
+}
+
+/// Builds the lists with a group walk and computes the density pass: each group
+/// gathers the particles of the leaves within its reach once (into contiguous
+/// arrays), then each particle tests them 8 at a time.  ρ_j includes the self term
+/// W(0, h_j) (eq. 4); n_SPH and n_2h exclude the particle itself.
+pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, DensityPass) {
+    struct GroupOut {
+        counts: Vec<u32>,
+        idx: Vec<u32>,
+        rho: Vec<f64>,
+        n_sph: Vec<u32>,
+        n_2h: Vec<u32>,
+    }
+    let norm = 1.0 / (4.0 * std::f64::consts::PI);
+    let per_group: Vec<GroupOut> = tree
         .groups
         .par_iter()
-        .map_init(Vec::new, |leaves: &mut Vec<u32>, &g| {
+        .map_init(Candidates::default, |cand: &mut Candidates, &g| {
             let gn = &tree.nodes[g as usize];
             let h_g = gn.h_max;
-            leaves.clear();
+            cand.clear();
             let mut i = 0;
             while i < tree.nodes.len() {
                 let n = &tree.nodes[i];
@@ -52,53 +123,81 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> NeighbourLists {
                 if box_box_dist2(&gn.bmin, &gn.bmax, &n.bmin, &n.bmax) >= r * r {
                     i = n.next as usize;
                 } else if n.leaf {
-                    leaves.push(i as u32);
+                    for k in n.range() {
+                        cand.push(p, k);
+                    }
                     i = n.next as usize;
                 } else {
                     i += 1;
                 }
             }
-            let mut counts = Vec::with_capacity(gn.count as usize);
-            let mut idx = Vec::new();
+            cand.pad();
+            let m = gn.count as usize;
+            let mut out = GroupOut { counts: Vec::with_capacity(m), idx: Vec::new(), rho: Vec::with_capacity(m), n_sph: Vec::with_capacity(m), n_2h: Vec::with_capacity(m) };
+            let c = f64x8::splat;
             for j in gn.range() {
                 let xj = p.pos[j];
                 let hj = p.h[j];
-                let before = idx.len();
-                for &l in leaves.iter() {
-                    let ln = &tree.nodes[l as usize];
-                    let rl = reach(hj, ln.h_max, count_factor);
-                    if point_box_dist2(&xj, &ln.bmin, &ln.bmax) >= rl * rl {
-                        continue;
-                    }
-                    for k in ln.range() {
-                        let dx = xj[0] - p.pos[k][0];
-                        let dy = xj[1] - p.pos[k][1];
-                        let dz = xj[2] - p.pos[k][2];
-                        let r2 = dx * dx + dy * dy + dz * dz;
-                        let rk = reach(hj, p.h[k], count_factor);
-                        if r2 < rk * rk && k != j {
-                            idx.push(k as u32);
+                let (x0, y0, z0, h0) = (c(xj[0]), c(xj[1]), c(xj[2]), c(hj));
+                let count_r2 = c((count_factor * hj) * (count_factor * hj));
+                let two_h2 = c(4.0 * hj * hj);
+                let extra = c((count_factor - 1.0) * hj);
+                let mut rho = f64x8::ZERO;
+                let mut n_count = 0u32;
+                let mut n_two = 0u32;
+                let before = out.idx.len();
+                for b in (0..cand.x.len()).step_by(LANES) {
+                    let r = b..b + LANES;
+                    let dx = x0 - load(&cand.x[r.clone()]);
+                    let dy = y0 - load(&cand.y[r.clone()]);
+                    let dz = z0 - load(&cand.z[r.clone()]);
+                    let hk = load(&cand.h[r.clone()]);
+                    let r2 = dx * dx + dy * dy + dz * dz;
+                    // listed: r < h_j + max((c−1) h_j, h_k)  (see `reach`)
+                    let rr = h0 + extra.max(hk);
+                    let listed = r2.simd_lt(rr * rr).to_bitmask();
+                    n_count += r2.simd_lt(count_r2).to_bitmask().count_ones();
+                    n_two += (listed & r2.simd_lt(two_h2).to_bitmask()).count_ones();
+                    // eq. 4 with h_jk = (h_j + h_k)/2
+                    let hjk = c(0.5) * (h0 + hk);
+                    let inv_h = recip(hjk);
+                    let q = r2.sqrt() * inv_h;
+                    rho += load(&cand.m[r.clone()]) * w_shape_x8(q) * inv_h * inv_h * inv_h;
+                    let mut bits = listed;
+                    while bits != 0 {
+                        let l = bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        let k = cand.idx[b + l];
+                        if k as usize != j {
+                            out.idx.push(k);
                         }
                     }
                 }
-                counts.push((idx.len() - before) as u32);
+                out.counts.push((out.idx.len() - before) as u32);
+                out.rho.push(norm * rho.reduce_add());
+                // the particle itself is inside both spheres: do not count it
+                out.n_sph.push(n_count - 1);
+                out.n_2h.push(n_two - 1);
             }
-            (counts, idx)
+            out
         })
         .collect();
     let n = p.len();
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0usize);
-    let total: usize = per_group.iter().map(|(_, idx)| idx.len()).sum();
-    let mut indices = Vec::with_capacity(total);
-    for (counts, idx) in per_group {
-        for c in counts {
-            let last = *offsets.last().unwrap();
-            offsets.push(last + c as usize);
+    let total: usize = per_group.iter().map(|g| g.idx.len()).sum();
+    let mut lists = NeighbourLists { offsets: Vec::with_capacity(n + 1), indices: Vec::with_capacity(total) };
+    let mut dens = DensityPass { rho: Vec::with_capacity(n), n_sph: Vec::with_capacity(n), n_2h: Vec::with_capacity(n) };
+    lists.offsets.push(0);
+    for g in per_group {
+        for c in g.counts {
+            let last = *lists.offsets.last().unwrap();
+            lists.offsets.push(last + c as usize);
         }
-        indices.extend_from_slice(&idx);
+        lists.indices.extend_from_slice(&g.idx);
+        dens.rho.extend_from_slice(&g.rho);
+        dens.n_sph.extend_from_slice(&g.n_sph);
+        dens.n_2h.extend_from_slice(&g.n_2h);
     }
-    NeighbourLists { offsets, indices }
+    (lists, dens)
 }
 
 /// Brute-force O(N²) lists with the same criterion: the oracle for `build`.
@@ -136,7 +235,7 @@ mod tests {
             let (order, keys) = morton_order(&p.pos);
             p.permute(&order);
             let tree = Tree::build(&p, &keys, 8, 32);
-            let lists = build(&tree, &p, count_factor);
+            let (lists, dens) = build(&tree, &p, count_factor);
             let brute = brute_force(&p, count_factor);
             let mut total = 0;
             for j in 0..p.len() {
@@ -146,6 +245,15 @@ mod tests {
                 total += a.len();
             }
             assert!(total > 10 * p.len(), "test set too sparse: {total}");
+            // The fused SIMD density equals the scalar density over the lists (eq. 4).
+            let n = p.len();
+            let (mut rho, mut ns, mut n2) = (vec![0.0; n], vec![0u32; n], vec![0u32; n]);
+            crate::sph::density(&p, &lists, count_factor, &mut rho, &mut ns, &mut n2);
+            for j in 0..n {
+                assert!((rho[j] - dens.rho[j]).abs() <= 1e-12 * rho[j], "rho {j}: {} vs {}", rho[j], dens.rho[j]);
+                assert_eq!(ns[j], dens.n_sph[j], "n_sph {j}");
+                assert_eq!(n2[j], dens.n_2h[j], "n_2h {j}");
+            }
         }
     }
 }

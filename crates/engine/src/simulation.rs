@@ -61,12 +61,20 @@ pub fn evaluate(
     }
     let sp = &params.sph;
     let count_factor = sp.count.radius_factor();
+    // The neighbour pass also sums the density (eq. 4) and the counts (eq. 5).
     let lists: NeighbourLists = timed(&mut timers.neighbours, || {
-        if sp.hydro { neighbours::build(&tree, p, count_factor) } else { NeighbourLists { offsets: vec![0; n + 1], indices: vec![] } }
+        if sp.hydro {
+            let (lists, dens) = neighbours::build(&tree, p, count_factor);
+            f.rho = dens.rho;
+            f.n_sph = dens.n_sph;
+            f.n_2h = dens.n_2h;
+            lists
+        } else {
+            NeighbourLists { offsets: vec![0; n + 1], indices: vec![] }
+        }
     });
     timed(&mut timers.density, || {
         if sp.hydro {
-            sph::density(p, &lists, count_factor, &mut f.rho, &mut f.n_sph, &mut f.n_2h);
             sph::equation_of_state(eos, &f.rho, &mut f.pressure, &mut f.sound);
         }
     });
@@ -372,7 +380,7 @@ pub fn hydro_accelerations(
     p.permute(&order);
     let tree = Tree::build(&p, &keys, params.tree.leaf_size, params.tree.group_size);
     let count_factor = params.sph.count.radius_factor();
-    let lists = neighbours::build(&tree, &p, count_factor);
+    let (lists, _) = neighbours::build(&tree, &p, count_factor);
     // p.id maps a sorted position to the caller's index.
     let by_id = |v: &[f64]| -> Vec<f64> { p.id.iter().map(|&i| v[i as usize]).collect() };
     let (rho_s, p_s, c_s) = (by_id(rho), by_id(pressure), by_id(sound));

@@ -10,7 +10,8 @@
 //! with the eq. 15 softening.
 
 use super::GravityStats;
-use wide::{f64x8, CmpEq, CmpGe, CmpLt};
+use crate::simd::{f64x8, load, recip, rsqrt, LANES};
+use wide::{CmpEq, CmpGe, CmpLt};
 use crate::particles::{Particles, Vec3};
 use crate::tree::{box_box_dist2, point_box_dist2, split_by_lengths, Tree};
 use rayon::prelude::*;
@@ -100,11 +101,6 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
     }
 }
 
-/// Lanes of the vectorised loops: independent partial sums that LLVM maps onto SIMD
-/// registers (a strict left-to-right f64 sum cannot be vectorised).  The summation
-/// order is fixed, so results stay bitwise reproducible.
-const LANES: usize = 8;
-
 /// Multipole term: φ = −M/r − rᵀQr/(2r⁵); a = −M r/r³ + Q r/r⁵ − (5/2)(rᵀQr) r/r⁷.
 #[inline(always)]
 fn cell_term(dx: f64, dy: f64, dz: f64, m: f64, q: [f64; 6]) -> [f64; 4] {
@@ -139,8 +135,8 @@ fn cell_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, q: &[[f64; 6]]) -> [f
     let qk = |k: usize| f64x8::from([q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k]]);
     let (q0, q1, q2, q3, q4, q5) = (qk(0), qk(1), qk(2), qk(3), qk(4), qk(5));
     let r2 = dx * dx + dy * dy + dz * dz;
-    let inv_r2 = f64x8::ONE / r2;
-    let inv_r = inv_r2.sqrt();
+    let inv_r = rsqrt(r2);
+    let inv_r2 = inv_r * inv_r;
     let inv_r3 = inv_r * inv_r2;
     let inv_r5 = inv_r3 * inv_r2;
     let qx = q0 * dx + q3 * dy + q4 * dz;
@@ -159,9 +155,9 @@ fn particle_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, hjk: f64x8) -> [f
     let same = r2.simd_eq(f64x8::ZERO);
     let r2 = same.select(one, r2);
     let m = same.select(f64x8::ZERO, m);
-    let inv_r = one / r2.sqrt();
+    let inv_r = rsqrt(r2);
     let r = r2 * inv_r;
-    let inv_h = one / hjk;
+    let inv_h = recip(hjk);
     let q = r * inv_h;
     let q2 = q * q;
     let q3 = q2 * q;
@@ -169,18 +165,13 @@ fn particle_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, hjk: f64x8) -> [f
     let m_in = q3 * (c(4.0 / 3.0) + q2 * (c(-6.0 / 5.0) + c(0.5) * q));
     let m_mid = c(-1.0 / 15.0) + q3 * (c(8.0 / 3.0) + q * (c(-3.0) + q * (c(6.0 / 5.0) - q * c(1.0 / 6.0))));
     let g_in = c(7.0 / 5.0) + q2 * (c(-2.0 / 3.0) + q2 * (c(3.0 / 10.0) - q * c(0.1)));
-    let g_mid = c(8.0 / 5.0) - one / (c(15.0) * q) + q2 * (c(-4.0 / 3.0) + q * (one + q * (c(-3.0 / 10.0) + q * c(1.0 / 30.0))));
+    let g_mid = c(8.0 / 5.0) - c(1.0 / 15.0) * hjk * inv_r + q2 * (c(-4.0 / 3.0) + q * (one + q * (c(-3.0 / 10.0) + q * c(1.0 / 30.0))));
     let inner = q.simd_lt(one);
     let outer = q.simd_ge(c(2.0));
     let mq = outer.select(one, inner.select(m_in, m_mid));
     let g = outer.select(inv_r, inv_h * inner.select(g_in, g_mid));
     let f = m * mq * inv_r * inv_r * inv_r;
     [-(f * dx), -(f * dy), -(f * dz), -(m * g)]
-}
-
-#[inline(always)]
-fn load(v: &[f64]) -> f64x8 {
-    f64x8::from(<[f64; LANES]>::try_from(v).expect("chunk of LANES"))
 }
 
 /// Sums one particle's interaction list (G = 1): full chunks of 8 with SIMD, the
@@ -266,6 +257,28 @@ mod tests {
             let (f1, g1) = softened_pair_branchless(r * r, h);
             assert!((f0 - f1).abs() <= 1e-12 * f0.abs(), "r={r}: {f0} vs {f1}");
             assert!((g0 - g1).abs() <= 1e-12 * g0.abs(), "r={r}: {g0} vs {g1}");
+        }
+    }
+
+    #[test]
+    fn simd_terms_equal_scalar_terms() {
+        let mut rng = crate::sample::Rng::new(5);
+        for _ in 0..200 {
+            let d: [[f64; 8]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| rng.normal()));
+            let m: [f64; 8] = std::array::from_fn(|_| 0.1 + rng.uniform());
+            let h: [f64; 8] = std::array::from_fn(|_| 0.1 + 2.0 * rng.uniform());
+            let q: Vec<[f64; 6]> = (0..8).map(|_| std::array::from_fn(|_| 0.01 * rng.normal())).collect();
+            let v = |a: [f64; 8]| f64x8::from(a);
+            let tp = particle_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), v(h));
+            let tc = cell_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), &q);
+            for l in 0..8 {
+                let sp = particle_term(d[0][l], d[1][l], d[2][l], m[l], h[l]);
+                let sc = cell_term(d[0][l], d[1][l], d[2][l], m[l], q[l]);
+                for c in 0..4 {
+                    assert!((tp[c].to_array()[l] - sp[c]).abs() <= 1e-13 * (1.0 + sp[c].abs()));
+                    assert!((tc[c].to_array()[l] - sc[c]).abs() <= 1e-13 * (1.0 + sc[c].abs()));
+                }
+            }
         }
     }
 }
