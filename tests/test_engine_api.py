@@ -1,0 +1,161 @@
+"""The Python face of the engine: round trips, oracles and bad input (engine issue §3–4)."""
+
+import numpy as np
+import pytest
+
+from protoimpact import engine
+from protoimpact.polytrope import polytropic_k
+
+K4 = polytropic_k(4.0)
+
+
+def ball(n=400, seed=0, radius=1.0):
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    pos = d * (radius * rng.random(n) ** (1 / 3))[:, None]
+    h = np.full(n, radius * (32 / n) ** (1 / 3))
+    return pos, np.zeros_like(pos), np.full(n, 1.0 / n), h
+
+
+def test_fields_are_returned_in_caller_order():
+    pos, vel, m, h = ball()
+    tags = np.arange(len(m), dtype=np.int32)
+    sim = engine.Simulation(pos, vel, m, h, tags, gamma=4.0, K=K4)
+    np.testing.assert_array_equal(sim.positions, pos)
+    np.testing.assert_array_equal(sim.tags, tags)
+    assert sim.density.shape == (len(m),)
+    assert np.all(sim.density > 0) and np.all(sim.pressure > 0)
+    np.testing.assert_allclose(sim.pressure, K4 * sim.density ** 4.0, rtol=1e-12)
+    np.testing.assert_allclose(sim.sound_speed, np.sqrt(4.0 * sim.pressure / sim.density), rtol=1e-12)
+
+
+def test_tree_gravity_matches_direct_oracle():
+    pos, vel, m, h = ball(3000, seed=1)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, hydro=False)
+    acc, pot = engine.direct_gravity(pos, m, h)
+    err = np.linalg.norm(sim.acc_grav - acc, axis=1) / np.linalg.norm(acc, axis=1)
+    assert np.sqrt(np.mean(err ** 2)) < 1e-3
+    np.testing.assert_allclose(sim.potential, pot, rtol=1e-3)
+    idx = np.array([5, 17, 2999])
+    acc_s, pot_s = engine.direct_gravity(pos, m, h, targets=idx)
+    np.testing.assert_allclose(acc_s, acc[idx], rtol=1e-13)
+
+
+def test_hydro_accelerations_from_given_state_equal_engine_forces():
+    """The eq. 17 path for foreign snapshots reproduces the engine's own hydro force."""
+    pos, vel, m, h = ball(1500, seed=2)
+    vel = np.random.default_rng(3).normal(scale=0.1, size=pos.shape)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, gravity=False)
+    acc = engine.hydro_accelerations(pos, vel, m, h, sim.density, sim.pressure, sim.sound_speed)
+    np.testing.assert_allclose(acc, sim.acc_hydro, rtol=1e-12, atol=1e-12 * np.abs(acc).max())
+
+
+def test_checkpoint_restore_is_bitwise():
+    pos, vel, m, h = ball(800, seed=4)
+    a = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    a.step(3)
+    b = engine.Simulation.restore(a.checkpoint(), gamma=4.0, K=K4)
+    a.step(4)
+    b.step(4)
+    assert a.time == b.time
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.velocities, b.velocities)
+
+
+def test_advance_to_hits_time_and_callback_can_stop():
+    pos, vel, m, h = ball(500, seed=5)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    seen = []
+    assert sim.advance_to(0.3, callback=lambda s: seen.append(s.time)) is True
+    assert sim.time == 0.3
+    assert seen == sorted(seen) and seen[-1] == 0.3
+    steps = sim.steps
+    stopped = sim.advance_to(10.0, callback=lambda s: False)
+    assert stopped is False and sim.steps == steps + 1 and sim.time < 10.0
+
+
+def test_diagnostics_and_timers():
+    pos, vel, m, h = ball(500, seed=6)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    d = sim.diagnostics()
+    assert d["kinetic"] == 0.0 and d["gravitational"] < 0 < d["internal"]
+    assert d["total"] == pytest.approx(d["kinetic"] + d["internal"] + d["gravitational"])
+    sim.step(2)
+    t = sim.timers()
+    assert t["evaluations"] >= 2 and t["gravity"] > 0
+    assert engine.num_threads() >= 1
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda a: a["positions"].__setitem__((3, 1), np.nan), "positions[3]"),
+        (lambda a: a["velocities"].__setitem__((0, 0), np.inf), "velocities[0]"),
+        (lambda a: a["masses"].__setitem__(7, 0.0), "masses[7]"),
+        (lambda a: a["masses"].__setitem__(2, -1.0), "masses[2]"),
+        (lambda a: a["h"].__setitem__(1, 0.0), "smoothing lengths[1]"),
+        (lambda a: a["h"].__setitem__(1, np.nan), "smoothing lengths[1]"),
+    ],
+)
+def test_bad_values_name_the_problem(mutate, message):
+    pos, vel, m, h = ball(50)
+    arrays = {"positions": pos, "velocities": vel, "masses": m, "h": h}
+    mutate(arrays)
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        engine.Simulation(arrays["positions"], arrays["velocities"], arrays["masses"], arrays["h"],
+                          gamma=4.0, K=K4)
+
+
+def test_bad_shapes_and_sizes():
+    pos, vel, m, h = ball(50)
+    with pytest.raises(ValueError, match="velocities"):
+        engine.Simulation(pos, vel[:-1], m, h, gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match="masses"):
+        engine.Simulation(pos, vel, m[:-1], h, gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
+        engine.Simulation(pos[:, :2], vel, m, h, gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match="at least 2 particles"):
+        engine.Simulation(pos[:1], vel[:1], m[:1], h[:1], gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match="at least 2 particles"):
+        engine.Simulation(np.empty((0, 3)), np.empty((0, 3)), [], [], gamma=4.0, K=K4)
+
+
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        ({"thetaa": 0.5}, "unknown parameter 'thetaa'"),
+        ({"theta": 1.5}, "theta"),
+        ({"theta": "big"}, "theta"),
+        ({"n_sph": -1}, "n_sph"),
+        ({"h_alpha": 1.0}, "h_alpha"),
+        ({"count": "3h"}, "count"),
+        ({"gravity_method": "fmm"}, "gravity_method"),
+        ({"courant": 0.0}, "courant"),
+        ({"G": float("nan")}, "G"),
+        ({"leaf_size": 0}, "leaf_size"),
+    ],
+)
+def test_bad_parameters_name_the_parameter(params, message):
+    pos, vel, m, h = ball(50)
+    with pytest.raises(ValueError, match=message):
+        engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, **params)
+
+
+def test_bad_eos_and_times():
+    pos, vel, m, h = ball(50)
+    with pytest.raises(ValueError, match="gamma"):
+        engine.Simulation(pos, vel, m, h, gamma=1.0, K=K4)
+    with pytest.raises(ValueError, match="K must"):
+        engine.Simulation(pos, vel, m, h, gamma=4.0, K=-1.0)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match="t_end"):
+        sim.advance_to(float("nan"))
+    with pytest.raises(ValueError, match="unknown array"):
+        sim.array("temperature")
+
+
+def test_breakdown_is_an_exception_not_a_hang():
+    pos, vel, m, h = ball(50)
+    with pytest.raises(engine.BreakdownError, match="time step collapsed"):
+        engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, dt_min=1.0)
