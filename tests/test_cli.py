@@ -55,7 +55,11 @@ def test_bench_rejects_bad_sizes(capsys):
 def test_ctrl_c_stops_cleanly_between_steps():
     """SIGINT during advance_to raises KeyboardInterrupt at a step boundary; the state
     is intact and the run can continue."""
+    # The child restores Python's own SIGINT handler: a process started in the
+    # background of a non-interactive shell (as CI may be) inherits SIGINT ignored.
     script = textwrap.dedent("""
+        import signal
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         import numpy as np, sys
         from protoimpact import engine
         rng = np.random.default_rng(0)
@@ -86,3 +90,30 @@ def test_ctrl_c_stops_cleanly_between_steps():
         proc.kill()
     assert proc.returncode == 0, err
     assert out.startswith("clean"), out + err
+
+
+def test_body_command_prints_the_paper_values(capsys):
+    assert main(["body", "--mass", "0.06", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["radius"] == pytest.approx(0.4949, abs=1e-4)
+    assert doc["a"] == pytest.approx(1.5069, abs=1e-4)
+    assert doc["b"] == pytest.approx(0.17454, abs=1e-5)
+
+
+def test_encounter_command_gives_the_pericentre_time(capsys):
+    assert main(["encounter", "--x", "0.6", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["time_to_pericentre_t_p"] == pytest.approx(1.003, abs=5e-4)
+    assert doc["eccentricity"] == 1.0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["body", "--mass", "1", "--gamma", "1.2"], "gamma"),
+    (["encounter", "--x", "0"], "x"),
+    (["encounter", "--x", "1", "--vinf", "-1"], "v_inf"),
+    (["encounter", "--x", "1", "--mass-ratio", "1.5"], "mass-ratio"),
+])
+def test_physics_commands_reject_bad_input(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "error" in err and message in err

@@ -32,6 +32,40 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_summary(summary: dict, as_json: bool) -> None:
+    import json
+
+    if as_json:
+        print(json.dumps(summary, indent=2))
+        return
+    width = max(len(k) for k in summary)
+    for key, value in summary.items():
+        text = f"{value:.6g}" if isinstance(value, float) else str(value)
+        print(f"{key:<{width}}  {text}")
+
+
+def cmd_body(args: argparse.Namespace) -> int:
+    from .polytrope import Polytrope
+
+    body = Polytrope.from_mass(args.mass, gamma=args.gamma, k=args.k)
+    _print_summary(body.summary(), args.json)
+    return 0
+
+
+def cmd_encounter(args: argparse.Namespace) -> int:
+    from .encounter import encounter_from_polytropes
+    from .polytrope import Polytrope
+
+    if not (args.mass_ratio > 0 and args.mass_ratio <= 1):
+        raise ValueError(f"--mass-ratio must be in (0, 1], got {args.mass_ratio}")
+    target = Polytrope.from_mass(1.0, gamma=args.gamma)
+    impactor = Polytrope.from_mass(args.mass_ratio, gamma=args.gamma, k=target.k)
+    enc = encounter_from_polytropes(target, impactor, x=args.x, v_inf=args.vinf,
+                                    d0=None if args.separation is None else args.separation * target.radius)
+    _print_summary(enc.summary(), args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="protoimpact",
@@ -51,6 +85,22 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     b.add_argument("--quiet", action="store_true", help="no progress messages")
     b.set_defaults(func=cmd_bench)
+
+    body = sub.add_parser("body", help="polytrope of a given mass: radius, K, central density and pressure, a(γ), b(γ)")
+    body.add_argument("--mass", type=float, required=True, help="mass in M⊕")
+    body.add_argument("--gamma", type=float, default=4.0, help="polytropic exponent γ (default 4)")
+    body.add_argument("--k", type=float, default=None, help="polytropic constant K (default: eq. 16 for M⊕, R⊕)")
+    body.add_argument("--json", action="store_true", help="print JSON")
+    body.set_defaults(func=cmd_body)
+
+    enc = sub.add_parser("encounter", help="the two-body orbit of an encounter: r_min, e, time to pericentre, L_ini")
+    enc.add_argument("--x", type=float, required=True, help="r_min / (R_t + R_i)")
+    enc.add_argument("--mass-ratio", type=float, default=0.06, help="M_i / M_t (default 0.06)")
+    enc.add_argument("--vinf", type=float, default=0.0, help="v_∞ in units of the mutual escape speed (default 0)")
+    enc.add_argument("--gamma", type=float, default=4.0, help="polytropic exponent of both bodies (default 4)")
+    enc.add_argument("--separation", type=float, default=None, help="initial separation in R_t (default 5)")
+    enc.add_argument("--json", action="store_true", help="print JSON")
+    enc.set_defaults(func=cmd_encounter)
     return p
 
 

@@ -5,10 +5,9 @@
 //! per step and reused by the density and force loops (DESIGN performance notes).
 
 use crate::particles::Particles;
-use crate::tree::{box_box_dist2, point_box_dist2, Tree};
+use crate::tree::{box_box_dist2, Tree};
 use rayon::prelude::*;
 use crate::simd::{f64x8, load, recip, LANES};
-use wide::CmpLt;
 
 /// Compressed neighbour lists: the neighbours of particle j are
 /// `indices[offsets[j]..offsets[j+1]]`, in tree order.

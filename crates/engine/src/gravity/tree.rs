@@ -11,7 +11,6 @@
 
 use super::GravityStats;
 use crate::simd::{f64x8, load, recip, rsqrt, LANES};
-use wide::{CmpEq, CmpGe, CmpLt};
 use crate::particles::{Particles, Vec3};
 use crate::tree::{box_box_dist2, point_box_dist2, split_by_lengths, Tree};
 use rayon::prelude::*;
