@@ -10,7 +10,10 @@ use crate::particles::{Particles, Vec3};
 use rayon::prelude::*;
 
 /// Density ρ_j = m_j W(0, h_j) + Σ_k m_k W(r_jk, h_jk) (eq. 4 with h_jk of eq. A.6),
-/// n_SPH (particles within `count_factor`·h_j, eq. 5), and the number within 2h_j.
+/// n_SPH (particles within `count_factor`·h_j, eq. 5), and the number within 2h_j, by a
+/// plain scalar loop over the neighbour lists.  The production path computes the same
+/// sums fused into the SIMD neighbour search (`neighbours::build`); this function is
+/// its reference.
 pub fn density(p: &Particles, lists: &NeighbourLists, count_factor: f64, rho: &mut [f64], n_sph: &mut [u32], n_2h: &mut [u32]) {
     rho.par_iter_mut()
         .zip(n_sph.par_iter_mut())
