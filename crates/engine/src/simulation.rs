@@ -325,6 +325,23 @@ impl Simulation {
         Ok(())
     }
 
+    /// One step towards `t_end`, clipped so that `t_end` is hit exactly (and the last
+    /// two steps are split evenly rather than leaving a sliver).  Returns whether
+    /// `t_end` has been reached.
+    pub fn step_towards(&mut self, t_end: f64) -> Result<bool> {
+        if self.time >= t_end {
+            return Ok(true);
+        }
+        let remaining = t_end - self.time;
+        let limit = if remaining < 2.0 * self.dt && remaining > self.dt { 0.5 * remaining } else { remaining };
+        let last = self.dt >= remaining;
+        self.step(limit)?;
+        if last {
+            self.time = t_end; // exactly, not t + (t_end − t) rounded
+        }
+        Ok(self.time >= t_end)
+    }
+
     /// Steps until `t_end`; `on_step` is called after every step and may return false
     /// to stop early (then `Err(Interrupted)` is returned, with a consistent state).
     pub fn advance_to(&mut self, t_end: f64, mut on_step: impl FnMut(&Simulation) -> bool) -> Result<()> {
@@ -332,14 +349,7 @@ impl Simulation {
             return Err(EngineError::invalid(format!("end time must be finite, got {t_end}")));
         }
         while self.time < t_end {
-            let remaining = t_end - self.time;
-            // Avoid a sliver of a last step: split the last two steps evenly.
-            let limit = if remaining < 2.0 * self.dt && remaining > self.dt { 0.5 * remaining } else { remaining };
-            let last = self.dt >= remaining;
-            self.step(limit)?;
-            if last {
-                self.time = t_end; // exactly, not t + (t_end − t) rounded
-            }
+            self.step_towards(t_end)?;
             if !on_step(self) {
                 return Err(EngineError::Interrupted);
             }

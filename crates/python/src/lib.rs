@@ -202,15 +202,8 @@ impl Simulation {
                 let sim = &mut this.inner;
                 py.detach(|| -> Result<bool, EngineError> {
                     for _ in 0..every {
-                        if sim.time >= t_end {
+                        if sim.step_towards(t_end)? {
                             return Ok(true);
-                        }
-                        let remaining = t_end - sim.time;
-                        let limit = if remaining < 2.0 * sim.dt && remaining > sim.dt { 0.5 * remaining } else { remaining };
-                        let last = sim.dt >= remaining;
-                        sim.step(limit)?;
-                        if last {
-                            sim.time = t_end;
                         }
                     }
                     Ok(sim.time >= t_end)
