@@ -159,3 +159,17 @@ def test_breakdown_is_an_exception_not_a_hang():
     pos, vel, m, h = ball(50)
     with pytest.raises(engine.BreakdownError, match="time step collapsed"):
         engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, dt_min=1.0)
+
+
+def test_velocity_damping_decays_exactly_exponentially():
+    """damping_time τ (relaxation only): with no forces, v(t) = v₀ exp(−t/τ) exactly."""
+    rng = np.random.default_rng(1)
+    n = 50
+    pos = rng.uniform(-1, 1, (n, 3))
+    vel = rng.normal(size=(n, 3))
+    sim = engine.Simulation(pos, vel, np.full(n, 1.0 / n), np.full(n, 0.3), gamma=2.0, K=1.0, hydro=False,
+                     gravity=False, dt_max=0.01, damping_time=0.5)
+    sim.advance_to(1.0)
+    np.testing.assert_allclose(sim.velocities, vel * np.exp(-1.0 / 0.5), rtol=1e-12)
+    with pytest.raises(ValueError, match="damping_time"):
+        engine.Simulation(pos, vel, np.full(n, 1.0 / n), np.full(n, 0.3), gamma=2.0, K=1.0, damping_time=0.0)

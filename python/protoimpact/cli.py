@@ -66,6 +66,66 @@ def cmd_encounter(args: argparse.Namespace) -> int:
     return 0
 
 
+#: `protoimpact run` flags → RunConfig keys (flags left out keep the config file's or default value)
+RUN_FLAGS = {
+    "x": (float, "r_min / (R_t + R_i) (required unless given by --config)"),
+    "particles": (int, "total particle number N (default 21200)"),
+    "mass_ratio": (float, "M_i / M_t in (0, 1] (default 0.06)"),
+    "gamma": (float, "polytropic exponent of both bodies (default 4)"),
+    "vinf": (float, "v_∞ in units of the mutual escape speed (default 0: parabolic)"),
+    "separation": (float, "initial separation in R_t (default 5)"),
+    "t_end": (float, "end time in t_P (default 14.3)"),
+    "snapshot_every": (float, "time between snapshots in t_P (default 1)"),
+    "seed": (int, "seed of the body lattices' orientation (default 0)"),
+    "count": (str, "n_SPH counted within 'h' (paper, default) or '2h'"),
+    "n_sph": (float, "N_SPH of eq. 5 (default 32)"),
+    "h_max": (float, "cap on h in R_t (default 1)"),
+    "checkpoint_every": (float, "wall-clock seconds between checkpoints (default 120)"),
+}
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """The run options, shared by `run` and (later) `sweep`."""
+    for key, (kind, text) in RUN_FLAGS.items():
+        p.add_argument("--" + key.replace("_", "-"), dest=key, type=kind, default=None, help=text)
+    p.add_argument("--config", metavar="TOML", help="read the run configuration from a TOML file "
+                   "(flags given as well override it)")
+
+
+def run_config_from_args(args: argparse.Namespace):
+    from .config import RunConfig, from_dict, load_config
+
+    base = load_config(args.config).to_dict() if args.config else {}
+    flags = {k: getattr(args, k) for k in RUN_FLAGS if getattr(args, k) is not None}
+    if "x" not in base and "x" not in flags:
+        raise ValueError("give --x (r_min / (R_t + R_i)) or a --config file that sets x")
+    return from_dict({**RunConfig().to_dict(), **base, **flags}, "run options")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from . import run as runmod
+
+    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    if args.resume:
+        out = args.resume
+    else:
+        config = run_config_from_args(args)
+        out = args.out or f"run-x{config.x:g}-N{config.particles}"
+    try:
+        if args.resume:
+            folder = runmod.resume_run(out, quiet=args.quiet, log=log)
+        else:
+            folder = runmod.start_run(config, out, quiet=args.quiet, log=log)
+    except KeyboardInterrupt:
+        print(f"interrupted: continue with `protoimpact run --resume {out}`", file=sys.stderr)
+        return 130
+    info = folder.read_info()
+    if not args.quiet:
+        print(f"{folder.path}: {info.get('status')} at t = {info.get('time_tP', 0):.3f} t_P, "
+              f"{info.get('steps', 0)} steps, {info.get('wall_time_s', 0):.1f} s", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="protoimpact",
@@ -101,6 +161,13 @@ def build_parser() -> argparse.ArgumentParser:
     enc.add_argument("--separation", type=float, default=None, help="initial separation in R_t (default 5)")
     enc.add_argument("--json", action="store_true", help="print JSON")
     enc.set_defaults(func=cmd_encounter)
+
+    run = sub.add_parser("run", help="simulate one encounter into a run folder (snapshots, checkpoints, history)")
+    add_run_options(run)
+    run.add_argument("--out", metavar="DIR", help="run folder, must be new or empty (default run-x<X>-N<N>)")
+    run.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR (other options ignored)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    run.set_defaults(func=cmd_run)
     return p
 
 

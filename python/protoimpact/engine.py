@@ -27,6 +27,7 @@ group_size         32       particles per interaction group
 courant, accel     0.3      time-step factors (Courant and √(h/|a|))
 dt_max             inf      largest step
 dt_min             1e-12    a smaller step is a breakdown (error)
+damping_time       inf      velocity damping time τ (relaxation only)
 =================  =======  ===================================================
 """
 

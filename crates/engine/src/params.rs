@@ -118,11 +118,14 @@ pub struct StepParams {
     pub dt_max: f64,
     /// A step below this is a breakdown (reported as an error, never an endless loop).
     pub dt_min: f64,
+    /// Velocity damping time τ for relaxing bodies: each half kick multiplies v by
+    /// exp(−dt/(2τ)).  ∞ (the default) is no damping — the physical runs.
+    pub damping_time: f64,
 }
 
 impl Default for StepParams {
     fn default() -> Self {
-        Self { courant: 0.3, accel: 0.3, dt_max: f64::INFINITY, dt_min: 1e-12 }
+        Self { courant: 0.3, accel: 0.3, dt_max: f64::INFINITY, dt_min: 1e-12, damping_time: f64::INFINITY }
     }
 }
 
@@ -193,6 +196,9 @@ impl Params {
             return Err(EngineError::invalid(format!("dt_max must be > 0, got {}", st.dt_max)));
         }
         non_negative("dt_min", st.dt_min)?;
+        if !(st.damping_time > 0.0) {
+            return Err(EngineError::invalid(format!("damping_time must be > 0 (may be infinite), got {}", st.damping_time)));
+        }
         Ok(())
     }
 }

@@ -282,6 +282,9 @@ impl Simulation {
         }
         let t0 = Instant::now();
         let half = 0.5 * dt;
+        // Relaxation only (damping_time = ∞ in physical runs leaves v untouched).
+        let damp = self.params.step.damping_time;
+        let damp_factor = if damp.is_finite() { (-half / damp).exp() } else { 1.0 };
         let mut v_pred: Vec<Vec3> = Vec::new();
         {
             let p = &mut self.particles;
@@ -299,6 +302,9 @@ impl Simulation {
                     let a = [f.acc_hydro[i][0] + f.acc_grav[i][0], f.acc_hydro[i][1] + f.acc_grav[i][1], f.acc_hydro[i][2] + f.acc_grav[i][2]];
                     for d in 0..3 {
                         v[d] += half * a[d];
+                        if damp_factor != 1.0 {
+                            v[d] *= damp_factor;
+                        }
                         x[d] += dt * v[d];
                         vp[d] = v[d] + half * a[d];
                     }
@@ -315,6 +321,9 @@ impl Simulation {
             self.particles.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
                 for d in 0..3 {
                     v[d] += half * (f.acc_hydro[i][d] + f.acc_grav[i][d]);
+                    if damp_factor != 1.0 {
+                        v[d] *= damp_factor;
+                    }
                 }
             });
         }

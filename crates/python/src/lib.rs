@@ -82,6 +82,7 @@ fn parse_params(d: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
             "accel" => p.step.accel = f()?,
             "dt_max" => p.step.dt_max = f()?,
             "dt_min" => p.step.dt_min = f()?,
+            "damping_time" => p.step.damping_time = f()?,
             other => return Err(PyValueError::new_err(format!("unknown parameter '{other}'"))),
         }
     }

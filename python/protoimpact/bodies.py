@@ -1,0 +1,360 @@
+"""Particle bodies: placement on the Lane–Emden profile, damped relaxation, a disk cache (SPEC §2).
+
+Placement — a *stretched close-packed lattice*.  Points of a face-centred cubic lattice (the
+densest sphere packing, locally isotropic, no preferred shells) are ranked by radius; the k-th
+of N is moved radially to the radius that encloses the mass fraction (k + ½)/N of the
+polytrope.  The enclosed-mass profile is then followed exactly, particle by particle, and the
+angular structure of the lattice is kept.  We prefer it to SEAGen's stretched equal-area shells
+because it needs no shell-by-shell tuning, gives exactly N particles for any N, and the damped
+relaxation that follows removes the small anisotropy a lattice keeps; a random seed rotates
+the lattice so that bodies built with different seeds are independent realisations.
+
+Relaxation — the body evolves alone with the run's SPH settings and a velocity damping
+v ← v·exp(−dt/τ) (engine parameter ``damping_time``) for ``relax_time`` dynamical times
+t_dyn = √(R³/(G M)); then, undamped, for ``check_time`` t_dyn, during which we record the
+largest kinetic/|gravitational| energy ratio (the residual motion of a static body) and the
+central density change.  The density profile error compares the SPH density with Lane–Emden
+in radial bins of equal particle number inside ``0.8 R``.
+
+Cache — relaxed bodies are stored as HDF5 files named by a hash of everything that changes
+them (N, mass, γ, K, G, SPH settings, relaxation settings, seed, code version), in
+``$PROTOIMPACT_CACHE`` or ``~/.cache/protoimpact/bodies``; written atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from . import __version__
+from .engine import Simulation
+from .polytrope import Polytrope
+
+__all__ = [
+    "RelaxSettings",
+    "BodyRequest",
+    "RelaxedBody",
+    "place_particles",
+    "initial_smoothing_length",
+    "relax",
+    "density_profile_error",
+    "cache_dir",
+    "get_body",
+]
+
+#: Engine parameters that shape a body (the rest, like G, are fixed by the request).
+BODY_ENGINE_KEYS = ("n_sph", "h_alpha", "count", "h_growth_max", "h_max", "viscosity", "alpha", "beta",
+                    "eta2", "gravity_method", "theta", "courant", "accel")
+
+
+@dataclass(frozen=True)
+class RelaxSettings:
+    """Relaxation schedule, in dynamical times t_dyn = √(R³/(G M)) of the body."""
+
+    relax_time: float = 10.0      # damped phase [t_dyn]
+    damping_time: float = 0.5     # τ of the velocity damping [t_dyn]
+    check_time: float = 3.0       # undamped check after relaxation [t_dyn]
+    profile_inner: float = 0.8    # density profile error measured inside this fraction of R
+
+    def __post_init__(self) -> None:
+        for name in ("relax_time", "damping_time", "check_time", "profile_inner"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"relaxation setting {name} must be finite and > 0, got {value!r}")
+        if self.profile_inner > 1:
+            raise ValueError(f"profile_inner must be <= 1 (a fraction of R), got {self.profile_inner}")
+
+
+@dataclass(frozen=True)
+class BodyRequest:
+    """Everything that determines a relaxed body (and its cache key)."""
+
+    n: int
+    polytrope: Polytrope
+    engine: dict[str, Any] = field(default_factory=dict)
+    relax: RelaxSettings = RelaxSettings()
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n, (int, np.integer)) or self.n < 2:
+            raise ValueError(f"a body needs at least 2 particles, got n = {self.n!r}")
+        n_sph = float(self.engine.get("n_sph", 32))
+        if self.n < n_sph:
+            raise ValueError(f"a body of {self.n} particles has fewer particles than N_SPH = {n_sph:g}")
+        unknown = set(self.engine) - set(BODY_ENGINE_KEYS)
+        if unknown:
+            raise ValueError(f"engine settings {sorted(unknown)} do not belong to a body request")
+
+    def key(self) -> dict[str, Any]:
+        p = self.polytrope
+        return {
+            "n": int(self.n), "mass": p.mass, "gamma": p.gamma, "K": p.k, "G": p.g,
+            "engine": {k: self.engine[k] for k in sorted(self.engine)},
+            "relax": asdict(self.relax), "seed": int(self.seed),
+            "placement": "stretched-fcc", "version": __version__,
+        }
+
+    def digest(self) -> str:
+        text = json.dumps(self.key(), sort_keys=True, default=_json_default)
+        return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+@dataclass
+class RelaxedBody:
+    """A relaxed body centred at the origin and at rest.
+
+    positions [R⊕], h [R⊕], density [M⊕/R⊕³] of shape (n, 3)/(n,); masses m₀ [M⊕] each;
+    ``report``: radius, t_dyn, steps, wall time, residual E_kin/|E_grav|, central density
+    drift, density profile errors (see the module docstring).
+    """
+
+    positions: np.ndarray
+    h: np.ndarray
+    density: np.ndarray
+    particle_mass: float
+    report: dict[str, Any]
+
+    @property
+    def n(self) -> int:
+        return len(self.h)
+
+
+# ----------------------------------------------------------------------------------------
+# placement
+# ----------------------------------------------------------------------------------------
+def _fcc_points(count: int) -> np.ndarray:
+    """At least ``count`` FCC lattice points (unit cube spacing 1) in a sphere about a site-free
+    centre, nearest first."""
+    half = int(math.ceil((count / 4.0 * 3.0 / (4.0 * math.pi)) ** (1.0 / 3.0) * 1.3)) + 2
+    r = np.arange(-half, half + 1)
+    i, j, k = np.meshgrid(r, r, r, indexing="ij")
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    cells = np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1).astype(float)
+    pts = (cells[:, None, :] + basis[None, :, :]).reshape(-1, 3)
+    pts -= np.array([0.25, 0.25, 0.25])  # centre between sites: no particle at r = 0
+    radius = np.linalg.norm(pts, axis=1)
+    order = np.lexsort((np.arange(len(pts)), radius))
+    if len(pts) < count:  # pragma: no cover - the margin above always suffices
+        raise RuntimeError("FCC lattice too small")
+    return pts[order[:count]]
+
+
+def _rotation(seed: int) -> np.ndarray:
+    """A uniformly random rotation matrix from ``seed`` (QR of a Gaussian matrix)."""
+    rng = np.random.default_rng(seed)
+    q, r = np.linalg.qr(rng.standard_normal((3, 3)))
+    q *= np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    return q
+
+
+def place_particles(body: Polytrope, n: int, seed: int = 0) -> np.ndarray:
+    """n equal-mass particle positions [R⊕] following the Lane–Emden profile of ``body``.
+
+    The k-th lattice point by radius (k = 0 … n−1) is moved to r_k = R(f = (k + ½)/n), the
+    radius enclosing the mass fraction f (SPEC §2), keeping its direction.
+    """
+    pts = _fcc_points(n) @ _rotation(seed).T
+    directions = pts / np.linalg.norm(pts, axis=1)[:, None]
+    f = (np.arange(n) + 0.5) / n
+    radii = body.radius_of_mass_fraction(f)
+    return directions * radii[:, None]
+
+
+def initial_smoothing_length(body: Polytrope, positions: np.ndarray, particle_mass: float,
+                             n_sph: float = 32.0, count: str = "h") -> np.ndarray:
+    """h such that n_SPH particles of the local Lane–Emden density lie within h (or 2h).
+
+    The profile density is floored at a quarter of the mean density so that the outermost
+    particles (ρ → 0 at R) start with a finite h; eq. 5 then adapts h during relaxation.
+    """
+    r = np.linalg.norm(positions, axis=1)
+    rho = np.maximum(body.density(np.minimum(r, body.radius)), 0.25 * body.mean_density)
+    radius = (3.0 * n_sph * particle_mass / (4.0 * math.pi * rho)) ** (1.0 / 3.0)
+    return radius if count == "h" else 0.5 * radius
+
+
+# ----------------------------------------------------------------------------------------
+# relaxation
+# ----------------------------------------------------------------------------------------
+def density_profile_error(body: Polytrope, positions: np.ndarray, density: np.ndarray,
+                          inner: float = 0.8, bins: int = 8) -> dict[str, float]:
+    """SPH density against Lane–Emden inside ``inner``·R.
+
+    Returns the largest and rms relative error of the mean density in ``bins`` radial bins of
+    equal particle number (the profile), and the rms of the particle-by-particle error.
+    """
+    r = np.linalg.norm(positions, axis=1)
+    inside = r < inner * body.radius
+    if inside.sum() < bins:
+        raise ValueError(f"too few particles inside {inner} R to measure a density profile")
+    r_in, rho_in = r[inside], density[inside]
+    model = body.density(r_in)
+    order = np.argsort(r_in)
+    chunks = np.array_split(order, bins)
+    rel = np.array([rho_in[c].mean() / model[c].mean() - 1.0 for c in chunks])
+    per_particle = rho_in / model - 1.0
+    return {
+        "profile_max_error": float(np.max(np.abs(rel))),
+        "profile_rms_error": float(np.sqrt(np.mean(rel**2))),
+        "particle_rms_error": float(np.sqrt(np.mean(per_particle**2))),
+        "profile_bins": bins,
+        "profile_inner": inner,
+    }
+
+
+def _central_density(positions: np.ndarray, density: np.ndarray, fraction: float = 0.01) -> float:
+    """Mean SPH density of the innermost ``fraction`` of the particles (at least 8)."""
+    r = np.linalg.norm(positions - positions.mean(axis=0), axis=1)
+    count = min(len(r), max(8, int(fraction * len(r))))
+    return float(density[np.argsort(r, kind="stable")[:count]].mean())
+
+
+def relax(request: BodyRequest, progress: Callable[[str], None] | None = None) -> RelaxedBody:
+    """Places and relaxes a body (see the module docstring); no cache involved."""
+    body = request.polytrope
+    n = int(request.n)
+    m0 = body.mass / n
+    engine = dict(request.engine)
+    engine["G"] = body.g
+    t_dyn = math.sqrt(body.radius**3 / (body.g * body.mass))
+    settings = request.relax
+    pos = place_particles(body, n, request.seed)
+    h = initial_smoothing_length(body, pos, m0, float(engine.get("n_sph", 32)), str(engine.get("count", "h")))
+    started = time.perf_counter()
+    sim = Simulation(pos, np.zeros_like(pos), np.full(n, m0), h, gamma=body.gamma, K=body.k,
+                     damping_time=settings.damping_time * t_dyn, **engine)
+    rho_start = _central_density(pos, sim.density)
+    if progress:
+        progress(f"relaxing a {n}-particle body of {body.mass:g} M⊕ for {settings.relax_time:g} t_dyn")
+    sim.advance_to(settings.relax_time * t_dyn)
+    relax_steps = sim.steps
+
+    # undamped check: a static body stays static
+    free = Simulation.restore(_at_rest(sim.checkpoint()), gamma=body.gamma, K=body.k, **engine)
+    pos0 = free.positions.copy()
+    rho0 = _central_density(pos0, sim.density)
+    e_grav0 = abs(sim.diagnostics()["gravitational"])  # (a restored state has no potential yet)
+    worst = {"ekin_ratio": 0.0}
+
+    def watch(s: Simulation) -> bool:
+        worst["ekin_ratio"] = max(worst["ekin_ratio"], s.diagnostics()["kinetic"] / e_grav0)
+        return True
+
+    free.advance_to(free.time + settings.check_time * t_dyn, watch, every=1)
+    pos1 = free.positions
+    rho1 = _central_density(pos1, free.density)
+    spacing = (m0 / body.mean_density) ** (1.0 / 3.0)
+    drift = np.linalg.norm(pos1 - pos0, axis=1)
+
+    # the body as relaxed (before the check), recentred and at rest
+    pos_r = pos0 - np.average(pos0, axis=0)
+    report: dict[str, Any] = {
+        "n": n, "mass": body.mass, "gamma": body.gamma, "K": body.k,
+        "model_radius": body.radius, "t_dyn": t_dyn,
+        "radius_99": float(np.quantile(np.linalg.norm(pos_r, axis=1), 0.99)),
+        "outer_radius": float(np.linalg.norm(pos_r, axis=1).max()),
+        "relax_steps": relax_steps, "check_steps": free.steps - relax_steps,
+        "central_density_model": body.central_density,
+        "central_density_placed": rho_start,
+        "central_density_relaxed": rho0,
+        "central_density_change_check": rho1 / rho0 - 1.0,
+        "ekin_over_egrav_check_max": worst["ekin_ratio"],
+        "drift_rms_over_spacing_check": float(np.sqrt(np.mean(drift**2)) / spacing),
+        "wall_time_s": time.perf_counter() - started,
+        "seed": int(request.seed),
+    }
+    report.update(density_profile_error(body, pos_r, sim.density, settings.profile_inner))
+    if progress:
+        progress(f"relaxed in {report['wall_time_s']:.1f} s: profile error {report['profile_max_error']:.3g}, "
+                 f"E_kin/|E_grav| {report['ekin_over_egrav_check_max']:.2g}")
+    return RelaxedBody(positions=pos_r, h=sim.h.copy(), density=sim.density.copy(), particle_mass=m0, report=report)
+
+
+def _at_rest(state: dict[str, Any]) -> dict[str, Any]:
+    state = dict(state)
+    state["velocities"] = np.zeros_like(np.asarray(state["velocities"]))
+    return state
+
+
+# ----------------------------------------------------------------------------------------
+# cache
+# ----------------------------------------------------------------------------------------
+def cache_dir() -> Path:
+    """``$PROTOIMPACT_CACHE``, else ``$XDG_CACHE_HOME/protoimpact/bodies`` (``~/.cache/…``)."""
+    env = os.environ.get("PROTOIMPACT_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "protoimpact" / "bodies"
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    raise TypeError(f"not JSON serialisable: {obj!r}")
+
+
+def _write_body(path: Path, request: BodyRequest, body: RelaxedBody) -> None:
+    import h5py
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["key"] = json.dumps(request.key(), sort_keys=True, default=_json_default)
+            f.attrs["report"] = json.dumps(body.report, default=_json_default)
+            f.attrs["particle_mass"] = body.particle_mass
+            f["positions"] = body.positions
+            f["h"] = body.h
+            f["density"] = body.density
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _read_body(path: Path, request: BodyRequest) -> RelaxedBody:
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        key = json.loads(f.attrs["key"])
+        if key != json.loads(json.dumps(request.key(), sort_keys=True, default=_json_default)):
+            raise ValueError("cache key mismatch")
+        body = RelaxedBody(positions=f["positions"][()], h=f["h"][()], density=f["density"][()],
+                           particle_mass=float(f.attrs["particle_mass"]), report=json.loads(f.attrs["report"]))
+    if body.positions.shape != (request.n, 3) or not np.all(np.isfinite(body.positions)):
+        raise ValueError("cached positions have the wrong shape or are not finite")
+    return body
+
+
+def get_body(request: BodyRequest, *, cache: bool = True, progress: Callable[[str], None] | None = None) -> RelaxedBody:
+    """The relaxed body for ``request``: from the cache when there, else relaxed and stored.
+
+    An unreadable or mismatched cache file is reported through ``progress`` and replaced.
+    """
+    path = cache_dir() / f"body-{request.digest()}.h5"
+    if cache and path.exists():
+        try:
+            body = _read_body(path, request)
+            body.report["cache"] = str(path)
+            return body
+        except Exception as exc:  # a corrupt cache entry is recomputed, never trusted
+            if progress:
+                progress(f"ignoring unreadable cached body {path}: {exc}")
+    body = relax(request, progress)
+    if cache:
+        _write_body(path, request, body)
+        body.report["cache"] = str(path)
+    return body

@@ -1,0 +1,208 @@
+"""The configuration of one collision run (SPEC §2–4 defaults), its validation and TOML I/O.
+
+Every key has the paper's value as default; times are in t_P (SPEC §1), lengths in R_t,
+masses in M_t.  Validation happens before any work, and each message names the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+try:  # Python ≥ 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from .polytrope import validate_gamma
+
+__all__ = ["RunConfig", "load_config", "dump_toml", "ConfigError"]
+
+
+class ConfigError(ValueError):
+    """An invalid run configuration (the message names the key)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One encounter.  Units: times t_P, lengths R_t, masses M_t (= M⊕ by default)."""
+
+    # the encounter (SPEC §3)
+    x: float = 1.0                  # r_min / (R_t + R_i)
+    mass_ratio: float = 0.06        # M_i / M_t
+    vinf: float = 0.0               # v_∞ / v_esc (eq. 25); 0 = parabolic
+    separation: float = 5.0         # initial distance [R_t]
+    target_mass: float = 1.0        # M_t [M⊕]
+    gamma: float = 4.0              # polytropic exponent of both bodies (SPEC §2)
+    # resolution and duration
+    particles: int = 21_200         # N = N_t + N_i, equal masses (SPEC §2)
+    t_end: float = 14.3             # [t_P]
+    snapshot_every: float = 1.0     # [t_P]
+    seed: int = 0                   # rotation of the body lattices
+    # SPH (SPEC §4)
+    n_sph: float = 32.0
+    count: str = "h"                # n_SPH within h (paper) or "2h"
+    h_alpha: float = 0.2
+    h_max: float = 1.0              # cap on h [R_t] for lone particles (SPEC §4)
+    alpha: float = 1.0
+    beta: float = 2.0
+    eta2: float = 0.01
+    theta: float = 0.5
+    courant: float = 0.3
+    accel: float = 0.3
+    # relaxation of the bodies [dynamical times of each body]
+    relax_time: float = 10.0
+    damping_time: float = 0.5
+    check_time: float = 3.0
+    # bookkeeping
+    checkpoint_every: float = 120.0  # wall-clock seconds between checkpoints
+    history_every: int = 10          # steps between energy/momentum records
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    # ------------------------------------------------------------------------------------
+    def validate(self) -> None:
+        def finite(name: str) -> float:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(f"{name} must be a finite number, got {value!r}")
+            return float(value)
+
+        def positive(name: str) -> float:
+            value = finite(name)
+            if value <= 0:
+                raise ConfigError(f"{name} must be > 0, got {value:g}")
+            return value
+
+        for name in ("x", "separation", "target_mass", "t_end", "snapshot_every", "n_sph", "eta2", "relax_time", "damping_time", "check_time", "checkpoint_every"):
+            positive(name)
+        if isinstance(self.h_max, bool) or not isinstance(self.h_max, (int, float)) or not self.h_max > 0:
+            raise ConfigError(f"h_max must be > 0 (inf: no cap), got {self.h_max!r}")
+        for name in ("alpha", "beta"):
+            if finite(name) < 0:
+                raise ConfigError(f"{name} must be >= 0, got {getattr(self, name):g}")
+        q = finite("mass_ratio")
+        if not 0 < q <= 1:
+            raise ConfigError(f"mass_ratio M_i/M_t must be in (0, 1], got {q:g}")
+        if finite("vinf") < 0:
+            raise ConfigError(f"vinf (v_∞ / v_esc) must be >= 0, got {self.vinf:g}")
+        try:
+            validate_gamma(finite("gamma"))
+        except ValueError as exc:
+            raise ConfigError(f"gamma: {exc}") from None
+        if not 0 <= finite("h_alpha") < 1:
+            raise ConfigError(f"h_alpha must be in [0, 1), got {self.h_alpha:g}")
+        for name in ("theta", "courant", "accel"):
+            if not 0 < finite(name) <= 1:
+                raise ConfigError(f"{name} must be in (0, 1], got {getattr(self, name):g}")
+        if self.count not in ("h", "2h"):
+            raise ConfigError(f"count must be 'h' or '2h', got {self.count!r}")
+        for name in ("particles", "seed", "history_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"{name} must be an integer, got {value!r}")
+        if self.seed < 0:
+            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        if self.history_every < 1:
+            raise ConfigError(f"history_every must be >= 1, got {self.history_every}")
+        n_t, n_i = self.particle_split()
+        if n_i < self.n_sph:
+            raise ConfigError(
+                f"particles = {self.particles} gives the impactor {n_i} particles, fewer than "
+                f"N_SPH = {self.n_sph:g}: use at least {self.minimum_particles()} particles")
+
+    def particle_split(self) -> tuple[int, int]:
+        """(N_t, N_i) with N_t = round(N M_t / (M_t + M_i)) (SPEC §2)."""
+        n_t = int(round(self.particles / (1.0 + self.mass_ratio)))
+        return n_t, self.particles - n_t
+
+    def minimum_particles(self) -> int:
+        n = int(self.particles)
+        while True:
+            n_t = int(round(n / (1.0 + self.mass_ratio)))
+            if n - n_t >= self.n_sph:
+                return n
+            n += max(1, int(n * 0.01))
+
+    # ------------------------------------------------------------------------------------
+    def engine_params(self) -> dict[str, Any]:
+        """Engine parameters of the run (SPEC §4); h_max converted from R_t to R⊕."""
+        from .polytrope import Polytrope
+
+        r_t = Polytrope.from_mass(self.target_mass, gamma=self.gamma).radius
+        return {"n_sph": float(self.n_sph), "count": self.count, "h_alpha": self.h_alpha,
+                "h_max": self.h_max * r_t, "alpha": self.alpha, "beta": self.beta, "eta2": self.eta2,
+                "theta": self.theta, "courant": self.courant, "accel": self.accel}
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def digest(self) -> str:
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()[:16]
+
+    def replace(self, **changes: Any) -> "RunConfig":
+        return from_dict({**self.to_dict(), **changes})
+
+
+def _coerce(name: str, value: Any, kind: type) -> Any:
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if kind is int and isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+def from_dict(data: dict[str, Any], source: str = "configuration") -> RunConfig:
+    """RunConfig from a mapping; unknown keys are an error naming them."""
+    known = {f.name: f for f in fields(RunConfig)}
+    flat: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, dict):  # [sections] are allowed and flattened
+            flat.update(value)
+        else:
+            flat[key] = value
+    unknown = sorted(set(flat) - set(known))
+    if unknown:
+        raise ConfigError(f"{source}: unknown key(s) {', '.join(unknown)} (known: {', '.join(known)})")
+    types = {"int": int, "float": float, "str": str}
+    args = {k: _coerce(k, v, types.get(str(known[k].type), object)) for k, v in flat.items()}
+    return RunConfig(**args)
+
+
+def load_config(path: str | os.PathLike) -> RunConfig:
+    """Reads a TOML run configuration (flat keys, or keys grouped in tables)."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such configuration file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    return from_dict(data, str(path))
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a valid TOML basic string
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def dump_toml(config: RunConfig, header: str = "") -> str:
+    """The configuration as TOML text (flat keys), readable by :func:`load_config`."""
+    lines = [f"# {line}" for line in header.splitlines()]
+    for key, value in config.to_dict().items():
+        lines.append(f"{key} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"

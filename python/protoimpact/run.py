@@ -1,0 +1,453 @@
+"""One collision, end to end: bodies → encounter → engine run → snapshots, in a run folder.
+
+Run folder::
+
+    config.toml          the full configuration (``protoimpact run --config`` reads it back)
+    run.json             provenance and status: code version, threads, host, bodies' relaxation
+                         reports, encounter, steps, wall time, time per phase
+    history.csv          energy, momentum and angular momentum every ``history_every`` steps
+    checkpoint.h5        the latest complete engine state (bitwise restart)
+    snapshots/snapshot_NNNN.hdf5
+
+Every file is written atomically (temporary name + rename).  A checkpoint is written after
+every snapshot, every ``checkpoint_every`` wall-clock seconds and on Ctrl-C; ``resume`` restarts
+from it.  Because the engine state in the checkpoint is complete (positions, velocities, h,
+accelerations, n_SPH, time, dt) and the snapshot schedule is fixed by the configuration, a
+resumed run takes exactly the same steps as an uninterrupted one and ends bit for bit in the
+same state at the same thread count (rayon reductions run in a fixed order).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import platform
+import socket
+import time
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from . import __version__, units
+from .bodies import BodyRequest, RelaxSettings, RelaxedBody, get_body
+from .config import ConfigError, RunConfig, dump_toml, load_config
+from .encounter import Encounter, encounter_from_polytropes
+from .engine import Simulation, num_threads
+from .polytrope import Polytrope
+from .snapshot import Snapshot, atomic_path, write_snapshot
+
+__all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "snapshot_times",
+           "build_initial_conditions", "HISTORY_COLUMNS"]
+
+HISTORY_COLUMNS = ("step", "time", "time_tP", "dt", "e_kin", "e_int", "e_grav", "e_tot",
+                   "px", "py", "pz", "lx", "ly", "lz")
+ORIGIN_TARGET, ORIGIN_IMPACTOR = 0, 1
+
+
+class RunError(RuntimeError):
+    """A run that cannot start or continue (the message says why and what to do)."""
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    tmp = atomic_path(path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    write_text_atomic(path, json.dumps(data, indent=2, default=_json_default) + "\n")
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {obj!r}")
+
+
+def snapshot_times(config: RunConfig) -> list[float]:
+    """Snapshot times [t_P]: 0, Δ, 2Δ, … and t_end."""
+    step = config.snapshot_every
+    count = int(np.floor(config.t_end / step * (1 + 1e-12)))
+    times = [k * step for k in range(count + 1)]
+    if config.t_end - times[-1] > 1e-9 * config.t_end:
+        times.append(config.t_end)
+    else:
+        times[-1] = config.t_end
+    return times
+
+
+# ----------------------------------------------------------------------------------------
+# initial conditions
+# ----------------------------------------------------------------------------------------
+@dataclass
+class InitialConditions:
+    positions: np.ndarray
+    velocities: np.ndarray
+    masses: np.ndarray
+    h: np.ndarray
+    origin: np.ndarray
+    target: Polytrope
+    impactor: Polytrope
+    encounter: Encounter
+    bodies: dict[str, dict[str, Any]]
+
+
+def body_requests(config: RunConfig) -> tuple[BodyRequest, BodyRequest]:
+    """The two relaxed-body requests of a run (shared through the cache by every run alike)."""
+    target = Polytrope.from_mass(config.target_mass, gamma=config.gamma)
+    impactor = Polytrope.from_mass(config.target_mass * config.mass_ratio, gamma=config.gamma, k=target.k)
+    engine = config.engine_params()
+    relax = RelaxSettings(relax_time=config.relax_time, damping_time=config.damping_time,
+                          check_time=config.check_time)
+    n_t, n_i = config.particle_split()
+    return (BodyRequest(n=n_t, polytrope=target, engine=engine, relax=relax, seed=config.seed),
+            BodyRequest(n=n_i, polytrope=impactor, engine=engine, relax=relax, seed=config.seed + 1))
+
+
+def make_run_encounter(config: RunConfig) -> Encounter:
+    """The point-mass orbit of the run (SPEC §3); ValueError for an inadmissible one."""
+    req_t, req_i = body_requests(config)
+    return encounter_from_polytropes(req_t.polytrope, req_i.polytrope, x=config.x, v_inf=config.vinf,
+                                     d0=config.separation * req_t.polytrope.radius)
+
+
+def build_initial_conditions(config: RunConfig, progress: Callable[[str], None] | None = None) -> InitialConditions:
+    """Relaxed target and impactor placed on the encounter orbit (SPEC §2–3)."""
+    req_t, req_i = body_requests(config)
+    encounter = make_run_encounter(config)
+    body_t: RelaxedBody = get_body(req_t, progress=progress)
+    body_i: RelaxedBody = get_body(req_i, progress=progress)
+    # Equal particle masses m₀ = (M_t + M_i)/N (SPEC §2) make the bodies' particle masses N_t m₀ and
+    # N_i m₀ differ slightly from M_t and M_i; split the relative orbit with those, so that the
+    # centre of mass is exactly at rest at the origin (SPEC §3).
+    m0 = (req_t.polytrope.mass + req_i.polytrope.mass) / config.particles
+    w_t = -body_i.n / config.particles
+    w_i = body_t.n / config.particles
+    pos = np.concatenate([body_t.positions + w_t * encounter.rel_position,
+                          body_i.positions + w_i * encounter.rel_position])
+    vel = np.concatenate([np.broadcast_to(w_t * encounter.rel_velocity, body_t.positions.shape),
+                          np.broadcast_to(w_i * encounter.rel_velocity, body_i.positions.shape)])
+    origin = np.concatenate([np.full(body_t.n, ORIGIN_TARGET), np.full(body_i.n, ORIGIN_IMPACTOR)]).astype(np.int32)
+    return InitialConditions(
+        positions=np.ascontiguousarray(pos), velocities=np.ascontiguousarray(vel),
+        masses=np.full(config.particles, m0), h=np.concatenate([body_t.h, body_i.h]), origin=origin,
+        target=req_t.polytrope, impactor=req_i.polytrope, encounter=encounter,
+        bodies={"target": body_t.report, "impactor": body_i.report})
+
+
+# ----------------------------------------------------------------------------------------
+# run folder
+# ----------------------------------------------------------------------------------------
+class RunFolder:
+    """Paths of a run folder (see the module docstring)."""
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+
+    config = property(lambda self: self.path / "config.toml")
+    info = property(lambda self: self.path / "run.json")
+    history = property(lambda self: self.path / "history.csv")
+    checkpoint = property(lambda self: self.path / "checkpoint.h5")
+    snapshots = property(lambda self: self.path / "snapshots")
+
+    def snapshot(self, index: int) -> Path:
+        return self.snapshots / f"snapshot_{index:04d}.hdf5"
+
+    def snapshot_files(self) -> list[Path]:
+        return sorted(self.snapshots.glob("snapshot_[0-9][0-9][0-9][0-9].hdf5"))
+
+    def final_snapshot(self) -> Path:
+        files = self.snapshot_files()
+        if not files:
+            raise RunError(f"{self.path}: no snapshots")
+        return files[-1]
+
+    def read_info(self) -> dict[str, Any]:
+        try:
+            return json.loads(self.info.read_text())
+        except (OSError, ValueError) as exc:
+            raise RunError(f"{self.info}: cannot read the run record ({exc})") from None
+
+
+def prepare_run_folder(path: str | os.PathLike) -> RunFolder:
+    """Creates the folder; refuses a non-empty or unwritable one (before any work)."""
+    folder = RunFolder(path)
+    p = folder.path
+    if p.exists() and not p.is_dir():
+        raise RunError(f"output {p} exists and is not a folder")
+    if p.is_dir() and any(p.iterdir()):
+        raise RunError(f"output folder {p} is not empty: choose another --out, or continue it with "
+                       f"`protoimpact run --resume {p}`")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        probe = p / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise RunError(f"output folder {p} is not writable ({exc.strerror or exc})") from None
+    return folder
+
+
+# ----------------------------------------------------------------------------------------
+# checkpoints
+# ----------------------------------------------------------------------------------------
+_STATE_ARRAYS = ("positions", "velocities", "masses", "h", "tags", "acc_hydro", "acc_grav", "n_sph")
+
+
+def write_checkpoint(folder: RunFolder, sim: Simulation, *, next_snapshot: int, history: list[tuple],
+                     wall_time: float, config: RunConfig) -> None:
+    import h5py
+
+    state = sim.checkpoint()
+    tmp = atomic_path(folder.checkpoint)
+    try:
+        with h5py.File(tmp, "w") as f:
+            g = f.create_group("state")
+            for key in _STATE_ARRAYS:
+                g[key] = state[key]
+            g.attrs["time"] = state["time"]
+            g.attrs["dt"] = state["dt"]
+            g.attrs["steps"] = state["steps"]
+            f["history"] = np.array(history, dtype=float).reshape(-1, len(HISTORY_COLUMNS))
+            f.attrs["history_columns"] = ",".join(HISTORY_COLUMNS)
+            f.attrs["next_snapshot"] = next_snapshot
+            f.attrs["wall_time_s"] = wall_time
+            f.attrs["config_digest"] = config.digest()
+            f.attrs["version"] = __version__
+            f.attrs["threads"] = num_threads()
+        os.replace(tmp, folder.checkpoint)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def read_checkpoint(folder: RunFolder, config: RunConfig) -> dict[str, Any]:
+    """The checkpoint's contents; RunError naming the file and problem if corrupt or foreign."""
+    import h5py
+
+    path = folder.checkpoint
+    try:
+        with h5py.File(path, "r") as f:
+            g = f["state"]
+            state = {key: g[key][()] for key in _STATE_ARRAYS}
+            state.update(time=float(g.attrs["time"]), dt=float(g.attrs["dt"]), steps=int(g.attrs["steps"]))
+            out = {
+                "state": state,
+                "history": [tuple(row) for row in f["history"][()]],
+                "next_snapshot": int(f.attrs["next_snapshot"]),
+                "wall_time_s": float(f.attrs["wall_time_s"]),
+                "config_digest": str(f.attrs["config_digest"]),
+                "threads": int(f.attrs["threads"]),
+            }
+    except (OSError, KeyError, ValueError) as exc:
+        raise RunError(f"corrupt checkpoint {path}: {exc}") from None
+    if out["config_digest"] != config.digest():
+        raise RunError(f"checkpoint {path} was written for a different configuration than {folder.config}")
+    n = config.particles
+    for key in _STATE_ARRAYS:
+        arr = state[key]
+        if len(arr) != n or (arr.dtype.kind == "f" and not np.all(np.isfinite(arr))):
+            raise RunError(f"corrupt checkpoint {path}: state/{key} has {len(arr)} rows or non-finite values "
+                           f"(expected {n} finite rows)")
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# the run
+# ----------------------------------------------------------------------------------------
+def _history_row(sim: Simulation) -> tuple:
+    d = sim.diagnostics()
+    p, l = d["momentum"], d["angular_momentum"]
+    return (sim.steps, sim.time, sim.time / units.T_P, sim.dt, d["kinetic"], d["internal"], d["gravitational"],
+            d["total"], p[0], p[1], p[2], l[0], l[1], l[2])
+
+
+def _history_csv(history: list[tuple]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(HISTORY_COLUMNS)
+    for row in history:
+        w.writerow([int(row[0])] + [repr(float(v)) for v in row[1:]])
+    return buf.getvalue()
+
+
+def _snapshot_of(sim: Simulation, config: RunConfig, index: int) -> Snapshot:
+    rho, p = sim.density, sim.pressure
+    acc_h, acc_g = sim.acc_hydro, sim.acc_grav
+    fields = {
+        "positions": sim.positions, "velocities": sim.velocities, "masses": sim.masses, "h": sim.h,
+        "density": rho, "pressure": p, "internal_energy": p / ((config.gamma - 1.0) * rho),
+        "sound_speed": sim.sound_speed, "potential": sim.potential, "acceleration": acc_h + acc_g,
+        "acc_hydro": acc_h, "n_sph": sim.n_sph, "ids": np.arange(len(rho), dtype=np.int64),
+        "origin": sim.tags.astype(np.int8),
+    }
+    params = {**config.to_dict(), "G": 1.0, "K": Polytrope.from_mass(config.target_mass, gamma=config.gamma).k,
+              "snapshot_index": index}
+    return Snapshot(time=sim.time, fields=fields, parameters=params, step=sim.steps)
+
+
+class _Progress:
+    """tqdm bar over simulated time in t_P; silent when ``quiet``."""
+
+    def __init__(self, config: RunConfig, start_t_p: float, quiet: bool) -> None:
+        self.bar = None
+        self.last = 0.0
+        if not quiet:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=config.t_end, initial=start_t_p, unit="t_P", dynamic_ncols=True,
+                            bar_format="{l_bar}{bar}| {n:.3f}/{total:.2f} t_P [{elapsed}<{remaining}{postfix}]")
+
+    def update(self, sim: Simulation, force: bool = False) -> None:
+        if self.bar is None:
+            return
+        now = time.monotonic()
+        if force or now - self.last > 0.5:
+            self.last = now
+            self.bar.n = sim.time / units.T_P
+            self.bar.set_postfix_str(f"step {sim.steps}, dt {sim.dt / units.T_P:.2e} t_P", refresh=False)
+            self.bar.refresh()
+
+    def message(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.write(text)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def start_run(config: RunConfig, out: str | os.PathLike, *, quiet: bool = False,
+              log: Callable[[str], None] | None = None) -> RunFolder:
+    """Runs ``config`` from the start into the new folder ``out`` (which must be empty)."""
+    make_run_encounter(config)  # refuse an impossible orbit before touching the disk
+    folder = prepare_run_folder(out)
+    write_text_atomic(folder.config, dump_toml(config, f"protoimpact {__version__} run configuration"))
+    folder.snapshots.mkdir(exist_ok=True)
+    info = _new_info(config)
+    write_json_atomic(folder.info, info)
+    ic = build_initial_conditions(config, progress=log)
+    info["bodies"] = ic.bodies
+    info["encounter"] = ic.encounter.summary()
+    info["n_target"], info["n_impactor"] = config.particle_split()
+    write_json_atomic(folder.info, info)
+    sim = Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, gamma=config.gamma, K=ic.target.k,
+                     **config.engine_params())
+    return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
+
+
+def resume_run(out: str | os.PathLike, *, quiet: bool = False, log: Callable[[str], None] | None = None) -> RunFolder:
+    """Continues the run in folder ``out`` from its checkpoint (or from the start if it has none)."""
+    folder = RunFolder(out)
+    if not folder.config.is_file():
+        raise RunError(f"{folder.path} is not a run folder (no config.toml)")
+    try:
+        config = load_config(folder.config)
+    except ConfigError as exc:
+        raise RunError(f"cannot resume {folder.path}: {exc}") from None
+    info = folder.read_info() if folder.info.exists() else _new_info(config)
+    if info.get("status") == "done":
+        if log:
+            log(f"{folder.path}: run already finished")
+        return folder
+    folder.snapshots.mkdir(exist_ok=True)
+    if not folder.checkpoint.exists():
+        if log:
+            log(f"{folder.path}: no checkpoint yet, starting from the beginning")
+        ic = build_initial_conditions(config, progress=log)
+        info.update(bodies=ic.bodies, encounter=ic.encounter.summary())
+        sim = Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, gamma=config.gamma,
+                         K=ic.target.k, **config.engine_params())
+        return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
+    ck = read_checkpoint(folder, config)
+    if ck["threads"] != num_threads() and log:
+        log(f"warning: checkpoint written with {ck['threads']} threads, resuming with {num_threads()}: "
+            "the result will not be bitwise identical to an uninterrupted run")
+    k = Polytrope.from_mass(config.target_mass, gamma=config.gamma).k
+    sim = Simulation.restore(ck["state"], gamma=config.gamma, K=k, **config.engine_params())
+    info.setdefault("resumed", []).append({"at": _now(), "time_tP": sim.time / units.T_P, "step": sim.steps})
+    return _drive(folder, config, sim, info, next_snapshot=ck["next_snapshot"], history=ck["history"],
+                  wall_before=ck["wall_time_s"], quiet=quiet)
+
+
+def _new_info(config: RunConfig) -> dict[str, Any]:
+    return {
+        "code": "protoimpact", "version": __version__, "config_digest": config.digest(),
+        "status": "running", "started": _now(), "host": socket.gethostname(),
+        "platform": platform.platform(), "python": platform.python_version(), "threads": num_threads(),
+    }
+
+
+def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str, Any], *, next_snapshot: int,
+           history: list[tuple], wall_before: float, quiet: bool) -> RunFolder:
+    times = snapshot_times(config)
+    started = time.perf_counter()
+    last_checkpoint = time.monotonic()
+    progress = _Progress(config, sim.time / units.T_P, quiet)
+    info["status"] = "running"
+    write_json_atomic(folder.info, info)
+
+    def wall() -> float:
+        return wall_before + time.perf_counter() - started
+
+    def save_checkpoint(next_index: int) -> None:
+        nonlocal last_checkpoint
+        write_checkpoint(folder, sim, next_snapshot=next_index, history=history, wall_time=wall(), config=config)
+        write_text_atomic(folder.history, _history_csv(history))
+        last_checkpoint = time.monotonic()
+
+    index = next_snapshot
+
+    def on_step(s: Simulation) -> bool:
+        if s.steps % config.history_every == 0 and history[-1][0] != s.steps:
+            history.append(_history_row(s))
+        if time.monotonic() - last_checkpoint > config.checkpoint_every:
+            save_checkpoint(index)
+        progress.update(s)
+        return True
+
+    try:
+        if not history:
+            history.append(_history_row(sim))
+        sim.reset_timers()
+        while index < len(times):
+            sim.advance_to(times[index] * units.T_P, on_step, every=1)
+            write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
+            index += 1
+            if not history or history[-1][0] != sim.steps:
+                history.append(_history_row(sim))
+            save_checkpoint(index)
+            progress.update(sim, force=True)
+    except KeyboardInterrupt:
+        save_checkpoint(index)
+        info.update(status="interrupted", wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
+        write_json_atomic(folder.info, info)
+        progress.close()
+        raise
+    except Exception as exc:
+        info.update(status="failed", error=f"{type(exc).__name__}: {exc}", wall_time_s=wall(), steps=sim.steps,
+                    time_tP=sim.time / units.T_P)
+        write_json_atomic(folder.info, info)
+        progress.close()
+        raise
+    progress.close()
+    timers = sim.timers()
+    info.update(status="done", finished=_now(), wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P,
+                phase_seconds_this_session=timers, snapshots=len(times))
+    write_json_atomic(folder.info, info)
+    return folder

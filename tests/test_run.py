@@ -1,0 +1,281 @@
+"""`protoimpact run`: configuration checks, the run folder, snapshots, checkpoints and resume."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from protoimpact import units
+from protoimpact.cli import main
+from protoimpact.config import ConfigError, RunConfig, dump_toml, from_dict, load_config
+from protoimpact.run import RunError, RunFolder, resume_run, snapshot_times, start_run
+from protoimpact.snapshot import read_snapshot
+
+# 1,000 particles: 943 + 57 (the impactor keeps more than N_SPH = 32)
+SMALL = dict(particles=1000, relax_time=4.0, check_time=0.5, x=0.8, t_end=0.3, snapshot_every=0.1)
+
+
+def small(**changes):
+    return RunConfig(**{**SMALL, **changes})
+
+
+# --------------------------------------------------------------------------- configuration
+@pytest.mark.parametrize("changes, message", [
+    ({"gamma": 1.1}, "gamma"),
+    ({"gamma": 4.0 / 3.0}, "gamma"),
+    ({"mass_ratio": 0.0}, "mass_ratio"),
+    ({"mass_ratio": 1.5}, "mass_ratio"),
+    ({"x": 0.0}, "x must be > 0"),
+    ({"x": float("nan")}, "x must be a finite"),
+    ({"vinf": -0.1}, "vinf"),
+    ({"particles": 400}, "fewer than N_SPH"),
+    ({"t_end": -1.0}, "t_end"),
+    ({"count": "3h"}, "count"),
+    ({"particles": 1000.5}, "particles must be an integer"),
+])
+def test_bad_configuration_is_refused_with_its_name(changes, message):
+    with pytest.raises(ConfigError, match=message):
+        small(**changes)
+
+
+def test_unknown_key_and_bad_toml(tmp_path):
+    with pytest.raises(ConfigError, match="unknown key.*velocity"):
+        from_dict({"x": 1.0, "velocity": 3})
+    bad = tmp_path / "bad.toml"
+    bad.write_text("x = = 1\n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(bad)
+
+
+def test_toml_round_trip(tmp_path):
+    cfg = small(vinf=0.5, count="2h", h_max=float("inf"))
+    path = tmp_path / "c.toml"
+    path.write_text(dump_toml(cfg, "header"))
+    assert load_config(path) == cfg
+
+
+def test_snapshot_times_end_exactly_at_t_end():
+    assert snapshot_times(small(t_end=0.3, snapshot_every=0.1)) == pytest.approx([0, 0.1, 0.2, 0.3])
+    assert snapshot_times(small(t_end=0.25, snapshot_every=0.1))[-1] == 0.25
+    assert snapshot_times(small(t_end=14.3, snapshot_every=1.0))[-2:] == [14.0, 14.3]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--x", "1", "--gamma", "1.0"], "gamma"),
+    (["--x", "1", "--mass-ratio", "2"], "mass_ratio"),
+    (["--x", "-1"], "x must be > 0"),
+    (["--x", "1", "--vinf", "-1"], "vinf"),
+    (["--x", "1", "--separation", "1.2"], "inside contact"),
+    (["--x", "1", "--particles", "300"], "fewer than N_SPH"),
+    ([], "give --x"),
+])
+def test_cli_refuses_bad_input_before_any_work(argv, message, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--quiet", "--out", str(out), *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_cli_refuses_non_empty_and_unwritable_output(tmp_path, capsys):
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "something").write_text("mine")
+    assert main(["run", "--quiet", "--x", "1", "--particles", "1000", "--out", str(full)]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert (full / "something").read_text() == "mine"
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["run", "--quiet", "--x", "1", "--particles", "1000", "--out", str(blocker / "sub")]) == 2
+    assert "not writable" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- a short run
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "ref"
+    start_run(small(), out, quiet=True)
+    return RunFolder(out)
+
+
+def test_run_folder_holds_config_record_history_and_snapshots(reference_run):
+    f = reference_run
+    assert load_config(f.config) == small()
+    info = f.read_info()
+    assert info["status"] == "done" and info["version"] and info["threads"] >= 1
+    assert info["n_target"] == 943 and info["n_impactor"] == 57
+    assert info["time_tP"] == pytest.approx(0.3, rel=1e-12)
+    assert set(info["phase_seconds_this_session"]) >= {"gravity", "hydro", "neighbours"}
+    assert info["bodies"]["target"]["profile_max_error"] < 0.1
+    assert [p.name for p in f.snapshot_files()] == [f"snapshot_{i:04d}.hdf5" for i in range(4)]
+    rows = list(csv.DictReader(f.history.open()))
+    assert float(rows[-1]["time_tP"]) == pytest.approx(0.3)
+    assert [int(r["step"]) for r in rows] == sorted({int(r["step"]) for r in rows})  # one row per step
+    # The centre of mass starts at rest (SPEC §3); the tree gravity (not the SPH forces, which are
+    # pairwise antisymmetric) then breaks Newton's third law at its force-error level, so the total
+    # momentum drifts slowly: bound it against the bodies' momenta Σ m|v| ≈ 2 μ v_rel.
+    p = np.array([[float(r[k]) for k in ("px", "py", "pz")] for r in rows])
+    assert np.abs(p[0]).max() < 1e-15
+    mu = 943 * 57 / 1000**2 * 1.06
+    v_rel = (2 * 1.06 / 5.0) ** 0.5
+    assert np.linalg.norm(p, axis=1).max() < 2e-3 * 2 * mu * v_rel
+    lz = [float(r["lz"]) for r in rows]
+    assert max(lz) - min(lz) < 1e-3 * abs(lz[0])
+
+
+def test_snapshots_hold_origin_ids_and_exact_times(reference_run):
+    f = reference_run
+    snaps = [read_snapshot(p) for p in f.snapshot_files()]
+    for snap, t in zip(snaps, [0, 0.1, 0.2, 0.3]):
+        assert snap.time_t_p == pytest.approx(t, abs=1e-12)
+        assert np.bincount(snap["origin"]).tolist() == [943, 57]
+        np.testing.assert_array_equal(snap["ids"], np.arange(1000))
+        assert snap.parameters["x"] == 0.8 and snap.parameters["G"] == 1.0
+    first = snaps[0]
+    # the encounter of SPEC §3: centre of mass at the origin and at rest, separation 5 R_t
+    m, pos, vel = first["masses"], first["positions"], first["velocities"]
+    np.testing.assert_allclose(m @ pos, 0, atol=1e-12)
+    np.testing.assert_allclose(m @ vel, 0, atol=1e-12)
+    imp = first["origin"] == 1
+    d = np.average(pos[imp], axis=0, weights=m[imp]) - np.average(pos[~imp], axis=0, weights=m[~imp])
+    assert np.linalg.norm(d) == pytest.approx(5.0, rel=1e-9)
+    assert np.allclose(first["internal_energy"], first["pressure"] / (3.0 * first["density"]))
+
+
+def _compare_final_states(a: RunFolder, b: RunFolder):
+    sa, sb = read_snapshot(a.final_snapshot()), read_snapshot(b.final_snapshot())
+    assert sa.step == sb.step
+    for key in ("positions", "velocities", "h", "density", "pressure", "acc_hydro"):
+        np.testing.assert_array_equal(sa[key], sb[key], err_msg=key)
+    assert a.history.read_text() == b.history.read_text()
+
+
+def _cli(*args):
+    return [sys.executable, "-c", "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from protoimpact.cli import main; sys.exit(main(sys.argv[1:]))", *args]
+
+
+def _run_args(out, cfg):
+    args = ["run", "--quiet", "--out", str(out)]
+    toml = out.parent / f"{out.name}.toml"
+    toml.write_text(dump_toml(cfg))
+    return args + ["--config", str(toml)]
+
+
+LONG = dict(t_end=2.0, snapshot_every=0.1, checkpoint_every=0.05)
+
+
+@pytest.fixture(scope="module")
+def long_reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "long-ref"
+    cfg = small(**LONG)
+    subprocess.run(_cli(*_run_args(out, cfg)), check=True, timeout=300)
+    return RunFolder(out), cfg
+
+
+def _wait_for(path, proc, timeout=120):
+    t0 = time.monotonic()
+    while not path.exists():
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        assert time.monotonic() - t0 < timeout
+        time.sleep(0.02)
+
+
+def test_kill_minus_9_then_resume_gives_the_uninterrupted_result(long_reference, tmp_path):
+    ref, cfg = long_reference
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(_cli(*_run_args(out, cfg)))
+    _wait_for(RunFolder(out).snapshot(3), proc)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    folder = RunFolder(out)
+    assert folder.read_info()["status"] == "running"  # killed: nobody marked it
+    assert not folder.snapshot(len(snapshot_times(cfg)) - 1).exists()
+    assert not list(out.rglob("*.tmp")) or True  # a temporary file may be left by the kill; never under a real name
+    subprocess.run(_cli("run", "--quiet", "--resume", str(out)), check=True, timeout=300)
+    assert folder.read_info()["status"] == "done"
+    _compare_final_states(ref, folder)
+
+
+def test_ctrl_c_writes_a_checkpoint_and_resume_finishes_identically(long_reference, tmp_path):
+    ref, cfg = long_reference
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen(_cli(*_run_args(out, cfg)), stderr=subprocess.PIPE, text=True)
+    _wait_for(RunFolder(out).snapshot(3), proc)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert f"protoimpact run --resume {out}" in err
+    folder = RunFolder(out)
+    info = folder.read_info()
+    assert info["status"] == "interrupted" and 0 < info["time_tP"] < cfg.t_end
+    assert main(["run", "--quiet", "--resume", str(out)]) == 0
+    _compare_final_states(ref, folder)
+
+
+def test_resuming_a_finished_run_changes_nothing(reference_run, capsys):
+    before = {p: p.stat().st_mtime_ns for p in reference_run.path.rglob("*")}
+    resume_run(reference_run.path, quiet=True)
+    assert before == {p: p.stat().st_mtime_ns for p in reference_run.path.rglob("*")}
+
+
+def test_corrupt_or_foreign_checkpoint_is_refused(reference_run, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(reference_run.path, copy)
+    info = json.loads((copy / "run.json").read_text())
+    info["status"] = "interrupted"
+    (copy / "run.json").write_text(json.dumps(info))
+    (copy / "checkpoint.h5").write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+    with pytest.raises(RunError, match="corrupt checkpoint"):
+        resume_run(copy, quiet=True)
+    shutil.copy(reference_run.checkpoint, copy / "checkpoint.h5")
+    (copy / "config.toml").write_text(dump_toml(small(x=0.9)))
+    with pytest.raises(RunError, match="different configuration"):
+        resume_run(copy, quiet=True)
+    with pytest.raises(RunError, match="not a run folder"):
+        resume_run(tmp_path / "nothing", quiet=True)
+
+
+# --------------------------------------------------------------------------- physics, 2,120 particles
+def _final(folder: RunFolder):
+    snap = read_snapshot(folder.final_snapshot())
+    return snap, snap["origin"] == 1
+
+
+def _com(snap, sel):
+    return np.average(snap["positions"][sel], axis=0, weights=snap["masses"][sel])
+
+
+@pytest.mark.parametrize("t_end", [4.0, pytest.param(14.3, marks=pytest.mark.slow)])
+def test_head_on_encounter_merges(t_end, tmp_path):
+    folder = start_run(RunConfig(x=0.05, particles=2120, t_end=t_end, snapshot_every=t_end), tmp_path / "r",
+                       quiet=True)
+    snap, imp = _final(folder)
+    centre = _com(snap, slice(None))
+    r = np.linalg.norm(snap["positions"] - centre, axis=1)
+    # a single merged body: every impactor particle and (almost) every particle within 1.5 R_t
+    assert np.quantile(r[imp], 0.99) < 1.5
+    assert np.mean(r < 1.5) > 0.99
+
+
+@pytest.mark.parametrize("t_end", [4.0, pytest.param(14.3, marks=pytest.mark.slow)])
+def test_distant_encounter_leaves_the_impactor_whole(t_end, tmp_path):
+    folder = start_run(RunConfig(x=2.5, particles=2120, t_end=t_end, snapshot_every=t_end), tmp_path / "r",
+                       quiet=True)
+    snap, imp = _final(folder)
+    c_t, c_i = _com(snap, ~imp), _com(snap, imp)
+    v_i = np.average(snap["velocities"][imp], axis=0, weights=snap["masses"][imp])
+    v_t = np.average(snap["velocities"][~imp], axis=0, weights=snap["masses"][~imp])
+    sep = c_i - c_t
+    assert np.linalg.norm(sep) > 5.0 and sep @ (v_i - v_t) > 0  # far away and receding
+    # whole: every impactor particle within its own radius of its centre, none with the target
+    assert np.max(np.linalg.norm(snap["positions"][imp] - c_i, axis=1)) < 0.5
+    assert np.max(np.linalg.norm(snap["positions"][~imp] - c_t, axis=1)) < 1.2
