@@ -126,6 +126,132 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _id_range(text: str) -> tuple[int, int]:
+    try:
+        start, stop = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"an ID range is START:STOP (impactor IDs START ≤ id < STOP), got {text!r}") from None
+    if stop <= start:
+        raise argparse.ArgumentTypeError(f"empty ID range {text!r}")
+    return start, stop
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import AnalysisParams, OutcomeRules, analyze_file
+    from .analysis.report import format_table, write_json
+
+    params = AnalysisParams(central_radius=args.central_radius, eps_f=args.eps_f, eps_r=args.eps_r,
+                            eps_v=args.eps_v, hill_distance_au=args.hill_au, isolation=args.isolation,
+                            rules=OutcomeRules())
+    result = analyze_file(args.snapshot, params, impactor_ids=args.impactor_ids,
+                          impactor_material=args.impactor_material, gamma=args.gamma, r_t=args.target_radius,
+                          m_t=args.target_mass, l_ini=args.l_ini)
+    print(format_table(result))
+    if args.json:
+        write_json(result, args.json)
+    return 0
+
+
+SWEEP_GRID_FLAGS = {
+    "x": "r_min/(R_t + R_i) values: a list '0.05,1.35,2.5' or a range 'START:STOP:STEP' (default: the paper's)",
+    "mass_ratio": "M_i/M_t values (default 0.06)",
+    "vinf": "v_∞/v_esc values (default 0)",
+    "gamma": "γ values (default 4)",
+}
+
+
+def sweep_spec_from_args(args: argparse.Namespace):
+    from .config import ConfigError, RunConfig, from_dict
+    from .sweep.plan import GRID_KEYS, PRESETS, SweepSpec, parse_values
+
+    settings: dict = {}
+    if args.preset:
+        settings.update(PRESETS[args.preset])
+    if args.config:
+        try:
+            import tomllib
+        except ModuleNotFoundError:  # pragma: no cover
+            import tomli as tomllib
+        try:
+            with open(args.config, "rb") as f:
+                settings.update(tomllib.load(f))
+        except FileNotFoundError:
+            raise ConfigError(f"{args.config}: no such sweep file") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{args.config}: not valid TOML ({exc})") from None
+    for key in RUN_FLAGS:
+        if key not in GRID_KEYS and getattr(args, key, None) is not None:
+            settings[key] = getattr(args, key)
+    for key in GRID_KEYS:
+        text = getattr(args, "grid_" + key)
+        if text is not None:
+            settings[key] = parse_values(text, "--" + key.replace("_", "-"))
+    for key in ("refine_depth", "refine_tolerance"):
+        if getattr(args, key) is not None:
+            settings[key] = getattr(args, key)
+    grid = {}
+    for key in GRID_KEYS:
+        if key in settings:
+            value = settings.pop(key)
+            grid[key] = tuple(sorted(set(float(v) for v in (value if isinstance(value, (list, tuple)) else [value]))))
+    refine = {k: settings.pop(k) for k in ("refine_depth", "refine_tolerance") if k in settings}
+    base = from_dict({**RunConfig().to_dict(), **settings}, args.config or "sweep options")
+    return SweepSpec(base=base, **grid, **refine)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .report import build_report
+    from .sweep import run_sweep
+
+    spec = sweep_spec_from_args(args)
+    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    folder = run_sweep(spec, args.out, workers=args.workers, threads=args.threads, scheduler=args.scheduler,
+                       log=log, progress=not args.quiet)
+    paths = build_report(folder.path)
+    if not args.quiet:
+        print(f"report: {paths['report']}", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import build_report
+
+    paths = build_report(args.sweep_dir)
+    print(paths["report"])
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .plots.snapshot_figures import plot_aggregate_map, plot_projection
+
+    snap = Path(args.snapshot)
+    out = Path(args.out) if args.out else snap.with_suffix(".png")
+    plot_projection(snap, out, extent=args.extent)
+    print(out)
+    if not args.no_aggregates:
+        from .analysis import analyze_file
+        from .snapshot import read_snapshot
+
+        result = analyze_file(snap)
+        amap = out.with_name(out.stem + "-aggregates.png")
+        plot_aggregate_map(result, read_snapshot(snap)["positions"], amap, extent=args.map_extent)
+        print(amap)
+    return 0
+
+
+def cmd_movie(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .plots.snapshot_figures import make_movie
+
+    out = Path(args.out) if args.out else Path(args.run_dir) / "movie.gif"
+    make_movie(args.run_dir, out, extent=args.extent, fps=args.fps)
+    print(out)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="protoimpact",
@@ -168,6 +294,64 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR (other options ignored)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     run.set_defaults(func=cmd_run)
+
+    an = sub.add_parser("analyze", help="central body, isolated particles, aggregates, their orbits and classes, "
+                                        "redistribution and outcome of a snapshot (protoimpact or SWIFT)")
+    an.add_argument("snapshot", help="HDF5 snapshot")
+    an.add_argument("--json", metavar="FILE", help="also write the full result as JSON")
+    an.add_argument("--impactor-ids", type=_id_range, metavar="START:STOP",
+                    help="foreign snapshots: impactor ParticleIDs range START <= id < STOP")
+    an.add_argument("--impactor-material", type=int, metavar="ID", help="foreign snapshots: impactor MaterialIDs value")
+    an.add_argument("--gamma", type=float, help="γ for the mass–radius relation (and c when SoundSpeeds is absent)")
+    an.add_argument("--target-radius", type=float, help="R_t in R⊕ (default: from the run or (M_t/M⊕)^(1/4))")
+    an.add_argument("--target-mass", type=float, help="M_t in M⊕ for the mass–radius relation")
+    an.add_argument("--l-ini", type=float, help="L_ini in internal units (default: eq. 22 of the run, or the snapshot's L_z)")
+    an.add_argument("--central-radius", type=float, default=1.1, help="central body sphere in R_t (default 1.1)")
+    an.add_argument("--eps-f", type=float, default=0.01, help="ε_f of eq. 17 (default 0.01)")
+    an.add_argument("--eps-r", type=float, default=0.24, help="ε_r of eq. 18 (default 0.24)")
+    an.add_argument("--eps-v", type=float, default=2.0, help="ε_v of eq. 19 (default 2.0)")
+    an.add_argument("--hill-au", type=float, default=1.0, help="heliocentric distance of the Hill radius in AU")
+    an.add_argument("--isolation", choices=["scalar", "vector"], default="scalar",
+                    help="eq. 17 as printed (scalar sum, default) or with the vector force magnitude")
+    an.set_defaults(func=cmd_analyze)
+
+    sw = sub.add_parser("sweep", help="run a sweep over x (and mass ratio, v_∞, γ) into a sweep folder with "
+                                      "catalogue, summary and report")
+    for key, text in SWEEP_GRID_FLAGS.items():
+        sw.add_argument("--" + key.replace("_", "-"), dest="grid_" + key, default=None, help=text)
+    for key, (kind, text) in RUN_FLAGS.items():
+        if key not in SWEEP_GRID_FLAGS:
+            sw.add_argument("--" + key.replace("_", "-"), dest=key, type=kind, default=None, help=text)
+    sw.add_argument("--config", metavar="TOML", help="sweep file: run options, grid lists, refine_depth, refine_tolerance")
+    sw.add_argument("--preset", choices=["quick", "paper"], help="quick: 2,120 particles, 11 x values, ≤ 15 min on 2 cores; "
+                                                                 "paper: the paper's grid at 21,200 particles")
+    sw.add_argument("--refine-depth", type=int, default=None, help="bisection levels at phase boundaries (default 0)")
+    sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
+    sw.add_argument("--out", metavar="DIR", required=True, help="sweep folder (created, or resumed if it is this sweep's)")
+    sw.add_argument("--workers", type=int, default=None, help="local processes (default: cores / threads)")
+    sw.add_argument("--threads", type=int, default=None, help="engine threads per run (default 1)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    sw.set_defaults(func=cmd_sweep)
+
+    rp = sub.add_parser("report", help="summary CSV, figures, Table 3 and the HTML report of a sweep folder")
+    rp.add_argument("sweep_dir")
+    rp.set_defaults(func=cmd_report)
+
+    pl = sub.add_parser("plot", help="x–y projection of a snapshot by origin, and its aggregate map")
+    pl.add_argument("snapshot")
+    pl.add_argument("--out", help="PNG file (default: next to the snapshot)")
+    pl.add_argument("--extent", type=float, default=None, help="half width of the projection in R_t (default: all)")
+    pl.add_argument("--map-extent", type=float, default=20.0, help="half width of the aggregate map in R_t")
+    pl.add_argument("--no-aggregates", action="store_true", help="skip the aggregate map")
+    pl.set_defaults(func=cmd_plot)
+
+    mv = sub.add_parser("movie", help="animated GIF of a run's snapshots")
+    mv.add_argument("run_dir")
+    mv.add_argument("--out", help="GIF file (default RUN_DIR/movie.gif)")
+    mv.add_argument("--extent", type=float, default=8.0, help="half width in R_t")
+    mv.add_argument("--fps", type=int, default=4)
+    mv.set_defaults(func=cmd_movie)
     return p
 
 

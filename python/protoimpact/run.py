@@ -7,6 +7,7 @@ Run folder::
                          reports, encounter, steps, wall time, time per phase
     history.csv          energy, momentum and angular momentum every ``history_every`` steps
     checkpoint.h5        the latest complete engine state (bitwise restart)
+    analysis.json        the aggregate analysis of the final snapshot (SPEC §5–7)
     snapshots/snapshot_NNNN.hdf5
 
 Every file is written atomically (temporary name + rename).  A checkpoint is written after
@@ -19,7 +20,9 @@ same state at the same thread count (rayon reductions run in a fixed order).
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
 import io
 import json
 import os
@@ -163,6 +166,7 @@ class RunFolder:
     info = property(lambda self: self.path / "run.json")
     history = property(lambda self: self.path / "history.csv")
     checkpoint = property(lambda self: self.path / "checkpoint.h5")
+    analysis = property(lambda self: self.path / "analysis.json")
     snapshots = property(lambda self: self.path / "snapshots")
 
     def snapshot(self, index: int) -> Path:
@@ -190,7 +194,7 @@ def prepare_run_folder(path: str | os.PathLike) -> RunFolder:
     p = folder.path
     if p.exists() and not p.is_dir():
         raise RunError(f"output {p} exists and is not a folder")
-    if p.is_dir() and any(p.iterdir()):
+    if p.is_dir() and any(child.name != ".lock" for child in p.iterdir()):  # a lone lock: a start killed at once
         raise RunError(f"output folder {p} is not empty: choose another --out, or continue it with "
                        f"`protoimpact run --resume {p}`")
     try:
@@ -319,7 +323,7 @@ class _Progress:
         now = time.monotonic()
         if force or now - self.last > 0.5:
             self.last = now
-            self.bar.n = sim.time / units.T_P
+            self.bar.n = min(sim.time / units.T_P, self.bar.total)
             self.bar.set_postfix_str(f"step {sim.steps}, dt {sim.dt / units.T_P:.2e} t_P", refresh=False)
             self.bar.refresh()
 
@@ -332,11 +336,31 @@ class _Progress:
             self.bar.close()
 
 
+@contextlib.contextmanager
+def _run_lock(folder: RunFolder, wait: bool):
+    """One process at a time works in a run folder (``fcntl.flock`` on ``.lock``); the lock dies
+    with its process, so a killed run never blocks its resumption."""
+    handle = open(folder.path / ".lock", "a+")
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            raise RunError(f"run folder {folder.path} is in use by another process") from None
+        yield
+    finally:
+        handle.close()
+
+
 def start_run(config: RunConfig, out: str | os.PathLike, *, quiet: bool = False,
               log: Callable[[str], None] | None = None) -> RunFolder:
     """Runs ``config`` from the start into the new folder ``out`` (which must be empty)."""
     make_run_encounter(config)  # refuse an impossible orbit before touching the disk
     folder = prepare_run_folder(out)
+    with _run_lock(folder, wait=False):
+        return _start_locked(folder, config, quiet, log)
+
+
+def _start_locked(folder: RunFolder, config: RunConfig, quiet: bool, log) -> RunFolder:
     write_text_atomic(folder.config, dump_toml(config, f"protoimpact {__version__} run configuration"))
     folder.snapshots.mkdir(exist_ok=True)
     info = _new_info(config)
@@ -351,11 +375,19 @@ def start_run(config: RunConfig, out: str | os.PathLike, *, quiet: bool = False,
     return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
 
 
-def resume_run(out: str | os.PathLike, *, quiet: bool = False, log: Callable[[str], None] | None = None) -> RunFolder:
-    """Continues the run in folder ``out`` from its checkpoint (or from the start if it has none)."""
+def resume_run(out: str | os.PathLike, *, quiet: bool = False, log: Callable[[str], None] | None = None,
+               wait: bool = False) -> RunFolder:
+    """Continues the run in folder ``out`` from its checkpoint (or from the start if it has none).
+
+    ``wait``: if another process works in the folder, wait for it instead of failing."""
     folder = RunFolder(out)
     if not folder.config.is_file():
         raise RunError(f"{folder.path} is not a run folder (no config.toml)")
+    with _run_lock(folder, wait=wait):
+        return _resume_locked(folder, quiet, log)
+
+
+def _resume_locked(folder: RunFolder, quiet: bool, log) -> RunFolder:
     try:
         config = load_config(folder.config)
     except ConfigError as exc:
@@ -449,5 +481,20 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
     timers = sim.timers()
     info.update(status="done", finished=_now(), wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P,
                 phase_seconds_this_session=timers, snapshots=len(times))
+    _analyse_final(folder, info)
     write_json_atomic(folder.info, info)
     return folder
+
+
+def _analyse_final(folder: RunFolder, info: dict[str, Any]) -> None:
+    """analysis.json of the final snapshot (SPEC §5–7); a failure is recorded, not fatal."""
+    from .analysis import analyze_file
+    from .analysis.report import write_json
+
+    try:
+        result = analyze_file(folder.final_snapshot())
+        write_json(result, folder.analysis)
+        info["outcome"] = result["outcome"]
+        info.pop("analysis_error", None)
+    except Exception as exc:  # the run itself is complete; keep its result and say what failed
+        info["analysis_error"] = f"{type(exc).__name__}: {exc}"

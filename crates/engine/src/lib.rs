@@ -24,4 +24,4 @@ pub use eos::{Eos, Polytrope};
 pub use error::{EngineError, Result};
 pub use params::{GravityMethod, GravityParams, NeighbourCount, Params, SphParams, StepParams, TreeParams};
 pub use particles::{Fields, Particles, Vec3};
-pub use simulation::{evaluate, hydro_accelerations, Checkpoint, Simulation, Timers};
+pub use simulation::{evaluate, hydro_accelerations, snapshot_hydro, Checkpoint, Simulation, Timers};

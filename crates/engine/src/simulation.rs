@@ -381,6 +381,18 @@ pub fn hydro_accelerations(
     sound: &[f64],
     params: &Params,
 ) -> Result<Vec<Vec3>> {
+    snapshot_hydro(particles, rho, pressure, sound, params).map(|(acc, _)| acc)
+}
+
+/// Pressure + viscosity accelerations and the scalar eq. 17 sum (`sph::pressure_contact`)
+/// of a snapshot with given density, pressure and sound speed, both in caller order.
+pub fn snapshot_hydro(
+    particles: &Particles,
+    rho: &[f64],
+    pressure: &[f64],
+    sound: &[f64],
+    params: &Params,
+) -> Result<(Vec<Vec3>, Vec<f64>)> {
     params.validate()?;
     let n = particles.len();
     for (name, v) in [("densities", rho), ("pressures", pressure), ("sound speeds", sound)] {
@@ -407,5 +419,7 @@ pub fn hydro_accelerations(
     let mut acc = vec![[0.0; 3]; n];
     let mut max_mu = vec![0.0; n];
     sph::forces(&inp, &lists, &params.sph, &mut acc, &mut max_mu);
-    Ok(p.to_caller_order(&acc))
+    let mut contact = vec![0.0; n];
+    sph::pressure_contact(&inp, &lists, &params.sph, &mut contact);
+    Ok((p.to_caller_order(&acc), p.to_caller_order(&contact)))
 }

@@ -167,6 +167,30 @@ pub fn forces(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, acc: &m
     });
 }
 
+/// The scalar sum of eq. 17 (isolated particles, SPEC §5.2), per unit m_j:
+/// Σ_k m_k (P_j/ρ_j² + P_k/ρ_k² + Π_jk) dW/dr(r_jk, h_jk).  As printed in the paper it is a
+/// sum of scalars (dW/dr, not ∇W), so it measures how strongly a particle is pressed by its
+/// neighbours, and — unlike the vector force — does not vanish at the centre of an aggregate.
+/// Every term is ≤ 0 (dW/dr ≤ 0, P ≥ 0, Π ≥ 0).
+pub fn pressure_contact(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, out: &mut [f64]) {
+    let p_rho2: Vec<f64> = inp.pressure.par_iter().zip(inp.rho.par_iter()).map(|(&p, &r)| p / (r * r)).collect();
+    let side = |i: usize| PairSide { x: inp.pos[i], v: inp.vel[i], h: inp.h[i], rho: inp.rho[i], p_rho2: p_rho2[i], c: inp.sound[i] };
+    out.par_iter_mut().enumerate().for_each(|(j, o)| {
+        let sj = side(j);
+        let mut sum = 0.0;
+        for &k in lists.of(j) {
+            let k = k as usize;
+            let sk = side(k);
+            let dx = [sj.x[0] - sk.x[0], sj.x[1] - sk.x[1], sj.x[2] - sk.x[2]];
+            let dv = [sj.v[0] - sk.v[0], sj.v[1] - sk.v[1], sj.v[2] - sk.v[2]];
+            let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+            let (s, _) = pair_scalar(dx, dv, r2, &sj, &sk, sp);
+            sum += inp.mass[k] * s * r2.sqrt(); // s = term · dW/dr / r
+        }
+        *o = sum;
+    });
+}
+
 /// The smoothing-length update of eq. 5, h ← h (h_α + (1 − h_α)(N_SPH/n_SPH)^{1/3}),
 /// with the growth factor bounded by `h_growth_max` (n_SPH = 0 would give ∞) and h
 /// capped at `h_max` (SPEC §4).

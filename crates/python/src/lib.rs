@@ -332,6 +332,28 @@ fn hydro_accelerations<'py>(
     Ok(array3(py, &acc))
 }
 
+/// Pressure + viscosity accelerations and the scalar eq. 17 sum per unit m_j, for given ρ, P, c.
+#[pyfunction]
+#[pyo3(signature = (positions, velocities, masses, h, density, pressure, sound_speed, params=None))]
+#[allow(clippy::too_many_arguments)]
+fn snapshot_hydro<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<f64>,
+    velocities: PyReadonlyArray2<f64>,
+    masses: PyReadonlyArray1<f64>,
+    h: PyReadonlyArray1<f64>,
+    density: PyReadonlyArray1<f64>,
+    pressure: PyReadonlyArray1<f64>,
+    sound_speed: PyReadonlyArray1<f64>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let p = particles(positions, velocities, masses, h, None)?;
+    let params = parse_params(params)?;
+    let (rho, pr, c) = (vec1(&density), vec1(&pressure), vec1(&sound_speed));
+    let (acc, contact) = py.detach(|| engine::snapshot_hydro(&p, &rho, &pr, &c, &params)).map_err(to_py)?;
+    Ok((array3(py, &acc), PyArray1::from_vec(py, contact)))
+}
+
 /// Direct-summation softened gravity (the oracle): (accelerations, potentials).
 #[pyfunction]
 #[pyo3(signature = (positions, masses, h, g=1.0, targets=None))]
@@ -378,6 +400,7 @@ fn num_threads() -> usize {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulation>()?;
     m.add_function(wrap_pyfunction!(hydro_accelerations, m)?)?;
+    m.add_function(wrap_pyfunction!(snapshot_hydro, m)?)?;
     m.add_function(wrap_pyfunction!(direct_gravity, m)?)?;
     m.add_function(wrap_pyfunction!(num_threads, m)?)?;
     m.add("BreakdownError", m.py().get_type::<BreakdownError>())?;

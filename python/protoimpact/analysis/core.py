@@ -1,0 +1,242 @@
+"""The aggregate analysis of one snapshot: partition, aggregates' orbits and classes,
+redistribution of mass and angular momentum, the largest aggregate, the outcome (SPEC §5–7)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .aggregates import AnalysisError, Partition, find_central_body, friends_of_friends, isolated_mask
+from .orbits import classify_orbit, hill_radius, mass_radius, orbit_from_state
+from .outcome import OutcomeRules, outcome_state
+
+__all__ = ["AnalysisParams", "ParticleSet", "analyze", "AnalysisError"]
+
+
+@dataclass(frozen=True)
+class AnalysisParams:
+    """Thresholds of the analysis, the paper's values as defaults (SPEC §5)."""
+
+    central_radius: float = 1.1     # [R_t]
+    eps_f: float = 0.01             # eq. 17
+    eps_r: float = 0.24             # eq. 18
+    eps_v: float = 2.0              # eq. 19
+    hill_distance_au: float = 1.0   # d of the Hill radius (SPEC §5.5)
+    isolation: str = "scalar"       # eq. 17 as printed ("scalar") or |vector force| ("vector")
+    rules: OutcomeRules = OutcomeRules()
+
+    def __post_init__(self) -> None:
+        for name in ("central_radius", "eps_f", "eps_r", "eps_v", "hill_distance_au"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"analysis parameter {name} must be finite and > 0, got {value!r}")
+        if self.isolation not in ("scalar", "vector"):
+            raise ValueError(f"isolation must be 'scalar' or 'vector', got {self.isolation!r}")
+
+
+@dataclass
+class ParticleSet:
+    """What the analysis needs of a snapshot, in internal units (G = M⊕ = R⊕ = 1).
+
+    origin: 0 = target, 1 = impactor.  contact: the per-unit-mass eq. 17 sum (scalar) and
+    acc_hydro: the pressure + viscosity acceleration; both computed by :func:`with_hydro` when
+    missing.  Context: the target's model radius r_t and mass m_t (for the 1.1 R_t sphere and
+    the mass–radius relation with gamma), l_ini (eq. 22; None → the snapshot's own L_z),
+    viscosity parameters for the eq. 17 force, and g.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    masses: np.ndarray
+    h: np.ndarray
+    density: np.ndarray
+    pressure: np.ndarray
+    sound_speed: np.ndarray
+    origin: np.ndarray
+    time: float = 0.0
+    r_t: float = 1.0
+    m_t: float = 1.0
+    gamma: float = 4.0
+    l_ini: float | None = None
+    g: float = 1.0
+    viscosity: dict[str, float] = field(default_factory=lambda: {"alpha": 1.0, "beta": 2.0, "eta2": 0.01})
+    contact: np.ndarray | None = None
+    acc_hydro: np.ndarray | None = None
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        n = len(self.masses)
+        if n == 0:
+            raise AnalysisError(f"{self.source or 'snapshot'}: no particles")
+        for name in ("positions", "velocities"):
+            arr = getattr(self, name)
+            if arr.shape != (n, 3):
+                raise AnalysisError(f"{self.source}: {name} has shape {arr.shape}, expected ({n}, 3)")
+        for name in ("positions", "velocities", "masses", "h", "density", "pressure", "sound_speed"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if len(arr) != n:
+                raise AnalysisError(f"{self.source}: {name} has {len(arr)} rows, expected {n}")
+            if not np.all(np.isfinite(arr)):
+                raise AnalysisError(f"{self.source}: {name} contains NaN or infinite values")
+            setattr(self, name, arr)
+        if np.any(self.masses <= 0) or np.any(self.h <= 0) or np.any(self.density <= 0):
+            raise AnalysisError(f"{self.source}: masses, smoothing lengths and densities must be > 0")
+        self.origin = np.asarray(self.origin).astype(np.int8)
+        if len(self.origin) != n or not np.isin(self.origin, (0, 1)).all():
+            raise AnalysisError(f"{self.source}: origin must be 0 (target) or 1 (impactor) for every particle")
+
+    def with_hydro(self) -> "ParticleSet":
+        """Computes the eq. 17 sum and the hydro acceleration with the engine (our kernel)."""
+        if self.contact is None or self.acc_hydro is None:
+            from .. import _core
+
+            acc, contact = _core.snapshot_hydro(
+                np.ascontiguousarray(self.positions), np.ascontiguousarray(self.velocities), self.masses, self.h,
+                self.density, self.pressure, self.sound_speed, dict(self.viscosity))
+            if self.acc_hydro is None:
+                self.acc_hydro = acc
+            if self.contact is None:
+                self.contact = contact
+        return self
+
+
+def _z_angular_momentum(m: np.ndarray, r: np.ndarray, v: np.ndarray) -> float:
+    return float(np.sum(m * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])))
+
+
+def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[str, Any]:
+    """The full analysis of one snapshot as a JSON-friendly dict (see docs/analysis.md)."""
+    started = time.perf_counter()
+    ps.with_hydro()
+    pos, vel, m = ps.positions, ps.velocities, ps.masses
+    n = len(m)
+    imp = ps.origin == 1
+    m_i_total = float(m[imp].sum())
+    m_t_total = float(m[~imp].sum())
+    m0 = float(np.median(m))
+
+    # 1. central body (SPEC §5.1)
+    hint = np.average(pos[~imp], axis=0, weights=m[~imp]) if (~imp).any() else None
+    members, r_c, iterations = find_central_body(pos, m, ps.density, params.central_radius * ps.r_t, hint=hint)
+    m_c = float(m[members].sum())
+    v_c = np.average(vel[members], axis=0, weights=m[members])
+    label = np.full(n, Partition.CENTRAL, dtype=np.int64)
+
+    # 2. isolated particles (eq. 17)
+    rest = ~members
+    if params.isolation == "scalar":
+        strength = np.asarray(ps.contact)
+    else:
+        strength = np.linalg.norm(np.asarray(ps.acc_hydro), axis=1)
+    iso = rest & isolated_mask(strength, pos, r_c, m_c, params.eps_f, ps.g)
+    label[iso] = Partition.ISOLATED
+
+    # 3. aggregates (eqs. 18–21)
+    cand = np.flatnonzero(rest & ~iso)
+    groups = friends_of_friends(pos[cand], vel[cand], m[cand], r_c, m_c, m0, params.eps_r, params.eps_v, ps.g)
+    sizes = np.bincount(groups) if len(groups) else np.zeros(0, dtype=np.int64)
+    n_agg = int(np.sum(sizes >= 2))
+    # groups are ranked by size, so the aggregates are labels 0 … n_agg − 1
+    label[cand] = np.where(sizes[groups] >= 2, groups, Partition.UNLINKED) if len(groups) else label[cand]
+
+    # 4.–6. each aggregate: orbit about the central body and Table 1 class
+    r_hill = hill_radius(m_c, params.hill_distance_au)
+    r_central = mass_radius(m_c, ps.gamma, ps.m_t, ps.r_t)
+    aggregates = []
+    for k in range(n_agg):
+        sel = label == k
+        m_a = float(m[sel].sum())
+        r_a = np.average(pos[sel], axis=0, weights=m[sel]) - r_c
+        v_a = np.average(vel[sel], axis=0, weights=m[sel]) - v_c
+        mu = ps.g * (m_c + m_a)
+        orb = orbit_from_state(r_a, v_a, mu)
+        radius = mass_radius(m_a, ps.gamma, ps.m_t, ps.r_t)
+        cls = classify_orbit(orb.a, orb.e, orb.moving_away, r_central + radius, r_hill) if orb.e != 1.0 else (
+            "escaping" if orb.pericentre > r_central + radius or orb.moving_away else "merging")
+        reduced = m_c * m_a / (m_c + m_a)
+        l_orb = reduced * float(orb.h[2])
+        rel = pos[sel] - (r_a + r_c)
+        vrel = vel[sel] - (v_a + v_c)
+        aggregates.append({
+            "index": k + 1, "n": int(sel.sum()), "n_t": int((sel & ~imp).sum()), "n_i": int((sel & imp).sum()),
+            "mass": m_a, "mass_impactor": float(m[sel & imp].sum()), "mass_target": float(m[sel & ~imp].sum()),
+            "position": r_a.tolist(), "velocity": v_a.tolist(), "distance": float(np.linalg.norm(r_a)),
+            "radius": radius, "a": orb.a, "e": orb.e, "pericentre": orb.pericentre, "apocentre": orb.apocentre,
+            "moving_away": orb.moving_away, "class": cls, "L_orb": l_orb,
+            "L_spin": _z_angular_momentum(m[sel], rel, vrel),
+        })
+
+    # 7. redistribution (SPEC §7)
+    central_spin = _z_angular_momentum(m[members], pos[members] - r_c, vel[members] - v_c)
+    com = np.average(pos, axis=0, weights=m)
+    vcom = np.average(vel, axis=0, weights=m)
+    l_total = _z_angular_momentum(m, pos - com, vel - vcom)
+    l_ini = ps.l_ini if ps.l_ini is not None else l_total
+    # no angular momentum to share (e.g. a head-on synthetic case): fractions are undefined (null)
+    l_norm = l_ini if l_ini != 0 and math.isfinite(l_ini) else math.nan
+    by_class = {c: [a for a in aggregates if a["class"] == c] for c in ("merging", "bounded", "escaping")}
+    lone = (label == Partition.ISOLATED) | (label == Partition.UNLINKED)
+
+    def mass_split(origin_mask: np.ndarray, total: float) -> dict[str, float]:
+        if total <= 0:
+            return {"M_m": 0.0, "M_b": 0.0, "M_e": 0.0, "M_iso": 0.0}
+        key = {"merging": None, "bounded": None, "escaping": None}
+        agg_mass = {}
+        for c in key:
+            idx = [a["index"] - 1 for a in by_class[c]]
+            agg_mass[c] = float(m[np.isin(label, idx) & origin_mask].sum()) if idx else 0.0
+        return {
+            "M_m": (float(m[members & origin_mask].sum()) + agg_mass["merging"]) / total,
+            "M_b": agg_mass["bounded"] / total,
+            "M_e": agg_mass["escaping"] / total,
+            "M_iso": float(m[lone & origin_mask].sum()) / total,
+        }
+
+    l_m = central_spin + sum(a["L_orb"] for a in by_class["merging"])
+    l_b = sum(a["L_orb"] for a in by_class["bounded"])
+    l_e = sum(a["L_orb"] for a in by_class["escaping"])
+    l_spins = sum(a["L_spin"] for a in aggregates)
+    l_lone = _z_angular_momentum(m[lone], pos[lone] - r_c, vel[lone] - v_c)
+    redistribution = {
+        **mass_split(imp, m_i_total),
+        "L_m": l_m / l_norm, "L_b": l_b / l_norm, "L_e": l_e / l_norm,
+        "L_aggregate_spins": l_spins / l_norm, "L_isolated": l_lone / l_norm,
+        "L_rest": (l_total - l_m - l_b - l_e - l_spins - l_lone) / l_norm,
+        "L_total": l_total / l_norm,
+        "target": mass_split(~imp, m_t_total),
+        "total": mass_split(np.ones(n, bool), m_i_total + m_t_total),
+    }
+
+    largest = None
+    m_i_norm = m_i_total if m_i_total > 0 else math.nan
+    if aggregates:
+        big = aggregates[0]
+        m_big = big["mass"]
+        largest = {"index": big["index"], "n": big["n"], "class": big["class"],
+                   "mass": m_big / m_i_norm, "L_orb": big["L_orb"] / l_norm,
+                   "l_spec": (big["L_orb"] / m_big) / (l_norm / m_i_norm)}
+
+    result = {
+        "time": ps.time, "n": n, "particle_mass": m0, "l_ini": l_ini,
+        "impactor_mass": m_i_total, "target_mass": m_t_total,
+        "l_ini_source": "given" if ps.l_ini is not None else "snapshot L_z",
+        "params": {k: v for k, v in asdict(params).items() if k != "rules"}, "rules": asdict(params.rules),
+        "central": {"n": int(members.sum()), "n_t": int((members & ~imp).sum()), "n_i": int((members & imp).sum()),
+                    "mass": m_c, "position": r_c.tolist(), "velocity": v_c.tolist(), "radius": r_central,
+                    "iterations": iterations, "L_spin": central_spin / l_norm},
+        "hill_radius": r_hill,
+        "aggregates": aggregates,
+        "isolated": {"n": int(lone.sum()), "n_t": int((lone & ~imp).sum()), "n_i": int((lone & imp).sum()),
+                     "mass": float(m[lone].sum()), "n_eq17": int(iso.sum()),
+                     "n_unlinked": int((label == Partition.UNLINKED).sum())},
+        "redistribution": redistribution,
+        "largest": largest,
+    }
+    result["outcome"] = outcome_state(result, params.rules)
+    result["wall_time_s"] = time.perf_counter() - started
+    result["_label"] = label  # membership (not written to JSON)
+    return result

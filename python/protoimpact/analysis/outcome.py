@@ -1,0 +1,64 @@
+"""The outcome state of a run from its final analysis (SPEC §7; the paper's five states).
+
+The paper names the states by what happens (Sec. 3.3, Fig. 8) but gives no rule.  Ours, applied in
+this order to the final snapshot, with every threshold a parameter (fractions of M_i):
+
+1. **passing** — the largest aggregate escapes and holds ≥ ``intact`` (0.9) of M_i: the impactor
+   passed by essentially whole (phase V).
+2. **trapping** — the largest aggregate is bounded and holds ≥ ``major`` (0.5) of M_i (phase IV).
+3. **disruption escaping** — the largest aggregate escapes with ≥ ``reimpact`` (0.1) of M_i (but
+   is not intact), or the escaping aggregates hold ≥ ``major`` of M_i: tidal disruption, a large
+   part of the impactor leaves (phase III).  (A few escaping crumbs do not make a disruption.)
+4. **multiple impact** — aggregates on merging orbits hold ≥ ``reimpact`` (0.1) of M_i, or the
+   largest aggregate is bounded with less than ``major`` of M_i: the impactor survived the first
+   contact as a large aggregate that falls back or stays erratically bound (phase II).
+5. **merging** — otherwise, when the central body and merging aggregates hold ≥ ``major`` of M_i
+   (phase I).
+6. otherwise **undetermined** (reported, never forced into a class).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["OutcomeRules", "outcome_state", "STATES"]
+
+STATES = ("merging", "multiple impact", "disruption escaping", "trapping", "passing", "undetermined")
+
+
+@dataclass(frozen=True)
+class OutcomeRules:
+    intact: float = 0.9
+    major: float = 0.5
+    reimpact: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("intact", "major", "reimpact"):
+            value = getattr(self, name)
+            if not 0 < value <= 1:
+                raise ValueError(f"outcome rule {name} must be in (0, 1], got {value!r}")
+
+
+def outcome_state(result: dict[str, Any], rules: OutcomeRules = OutcomeRules()) -> str:
+    """The state of an analysis result (the dict of :func:`protoimpact.analysis.analyze`)."""
+    largest = result.get("largest")
+    red = result["redistribution"]
+    m_i = result["impactor_mass"]
+    merging_aggregates = sum(a["mass_impactor"] for a in result["aggregates"] if a["class"] == "merging")
+    if largest is not None:
+        if largest["class"] == "escaping" and largest["mass"] >= rules.intact:
+            return "passing"
+        if largest["class"] == "bounded" and largest["mass"] >= rules.major:
+            return "trapping"
+        if largest["class"] == "escaping" and largest["mass"] >= rules.reimpact:
+            return "disruption escaping"
+    if red["M_e"] >= rules.major:
+        return "disruption escaping"
+    if m_i > 0 and merging_aggregates / m_i >= rules.reimpact:
+        return "multiple impact"
+    if largest is not None and largest["class"] == "bounded":
+        return "multiple impact"
+    if red["M_m"] >= rules.major:
+        return "merging"
+    return "undetermined"

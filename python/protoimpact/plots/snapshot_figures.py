@@ -1,0 +1,132 @@
+"""Snapshot pictures: the x–y projection coloured by origin (the paper's Figs. 2–7) and the
+aggregate map with the instantaneous orbits and class colours (Fig. 3(h)); run movies."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import units
+
+__all__ = ["plot_projection", "plot_aggregate_map", "make_movie"]
+
+CLASS_COLOURS = {"escaping": "tab:red", "bounded": "tab:green", "merging": "tab:blue"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _projection(ax, pos, origin, extent: float | None, centre=None) -> None:
+    c = np.zeros(3) if centre is None else centre
+    tgt, imp = origin == 0, origin == 1
+    ax.scatter(pos[tgt, 0] - c[0], pos[tgt, 1] - c[1], s=0.5, c="tab:blue", alpha=0.5, lw=0, label="target")
+    ax.scatter(pos[imp, 0] - c[0], pos[imp, 1] - c[1], s=0.8, c="tab:orange", alpha=0.9, lw=0, label="impactor")
+    if extent:
+        ax.set_xlim(-extent, extent)
+        ax.set_ylim(-extent, extent)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [R_t]")
+    ax.set_ylabel("y [R_t]")
+
+
+def plot_projection(snapshot_path: str | Path, out: str | Path, extent: float | None = None) -> Path:
+    """x–y projection of a protoimpact snapshot, target and impactor particles coloured apart."""
+    from ..snapshot import read_snapshot
+
+    snap = read_snapshot(snapshot_path, require=("positions", "masses", "origin"))
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 6))
+    _projection(ax, snap["positions"], snap["origin"], extent)
+    ax.set_title(f"t = {snap.time_t_p:.2f} t_P")
+    ax.legend(markerscale=8, fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return Path(out)
+
+
+def _orbit_curve(agg: dict[str, Any], mu: float, n: int = 400) -> np.ndarray | None:
+    """Points of the instantaneous conic of an aggregate in its orbital plane, projected on x–y."""
+    r = np.asarray(agg["position"])
+    v = np.asarray(agg["velocity"])
+    h = np.cross(r, v)
+    if np.linalg.norm(h) == 0:
+        return None
+    e_vec = np.cross(v, h) / mu - r / np.linalg.norm(r)
+    e = np.linalg.norm(e_vec)
+    p = float(h @ h) / mu
+    ex = e_vec / e if e > 1e-12 else r / np.linalg.norm(r)
+    ey = np.cross(h / np.linalg.norm(h), ex)
+    limit = np.arccos(-1 / e) * 0.98 if e >= 1 else np.pi
+    f = np.linspace(-limit, limit, n)
+    rad = p / (1 + e * np.cos(f))
+    return (rad[:, None] * (np.cos(f)[:, None] * ex + np.sin(f)[:, None] * ey))
+
+
+def plot_aggregate_map(analysis: dict[str, Any], positions: np.ndarray, out: str | Path, extent: float = 20.0) -> Path:
+    """Fig. 3(h)-style map: particles by membership, aggregates numbered and coloured by class, and
+    their instantaneous orbits about the central body."""
+    plt = _plt()
+    label = analysis["_label"]
+    rc = np.asarray(analysis["central"]["position"])
+    fig, ax = plt.subplots(figsize=(6, 6))
+    rel = positions - rc
+    ax.scatter(rel[label == -1, 0], rel[label == -1, 1], s=0.5, c="0.6", lw=0)
+    lone = label < -1
+    ax.scatter(rel[lone, 0], rel[lone, 1], s=1, c="k", lw=0)
+    for agg in analysis["aggregates"]:
+        sel = label == agg["index"] - 1
+        colour = CLASS_COLOURS[agg["class"]]
+        ax.scatter(rel[sel, 0], rel[sel, 1], s=2, c=colour, lw=0)
+        cx, cy = agg["position"][0], agg["position"][1]
+        ax.annotate(str(agg["index"]), (cx, cy), fontsize=8, color=colour, xytext=(3, 3), textcoords="offset points")
+        curve = _orbit_curve(agg, analysis["central"]["mass"] + agg["mass"])
+        if curve is not None:
+            ax.plot(curve[:, 0], curve[:, 1], color=colour, lw=0.7, alpha=0.8)
+    for cls, colour in CLASS_COLOURS.items():
+        ax.plot([], [], color=colour, label=cls)
+    ax.set_xlim(-extent, extent)
+    ax.set_ylim(-extent, extent)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x − x_c [R_t]")
+    ax.set_ylabel("y − y_c [R_t]")
+    ax.set_title(f"t = {analysis['time'] / units.T_P:.2f} t_P — outcome: {analysis['outcome']}")
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return Path(out)
+
+
+def make_movie(run_dir: str | Path, out: str | Path, extent: float = 8.0, fps: int = 4) -> Path:
+    """An animated GIF (Pillow, no ffmpeg needed) of a run's snapshots, x–y projection by origin."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from ..run import RunFolder
+    from ..snapshot import read_snapshot
+
+    files = RunFolder(run_dir).snapshot_files()
+    if not files:
+        raise FileNotFoundError(f"{run_dir}: no snapshots to animate")
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 5))
+
+    def frame(k: int):
+        ax.clear()
+        snap = read_snapshot(files[k], require=("positions", "masses", "origin"))
+        _projection(ax, snap["positions"], snap["origin"], extent)
+        ax.set_title(f"t = {snap.time_t_p:.2f} t_P")
+        return []
+
+    anim = FuncAnimation(fig, frame, frames=len(files), blit=False)
+    anim.save(str(out), writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return Path(out)

@@ -1,0 +1,112 @@
+"""Figures of a sweep along x (the paper's Figs. 8, 9, 10) with the phases shaded."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["PHASE_OF_STATE", "phase_spans", "figure_mass", "figure_angular_momentum", "figure_largest", "save",
+           "PAPER_BOUNDARIES"]
+
+#: outcome state → the paper's phase (Fig. 8)
+PHASE_OF_STATE = {"merging": "I", "multiple impact": "II", "disruption escaping": "III", "trapping": "IV",
+                  "passing": "V", "undetermined": "?"}
+PHASE_COLOURS = {"I": "#d9e6f2", "II": "#f2e6d9", "III": "#e6f2d9", "IV": "#f2d9e6", "V": "#e8e8e8", "?": "#ffffff"}
+#: approximate phase boundaries of the paper (SPEC §7, Fig. 8), in x
+PAPER_BOUNDARIES = (0.65, 1.0, 1.5, 1.85)
+
+
+def phase_spans(x: Sequence[float], states: Sequence[str]) -> list[tuple[float, float, str]]:
+    """Contiguous x ranges of one phase; boundaries halfway between neighbours of different phase."""
+    if not len(x):
+        return []
+    order = np.argsort(x)
+    xs = np.asarray(x, dtype=float)[order]
+    ph = [PHASE_OF_STATE.get(states[i], "?") for i in order]
+    spans = []
+    start = xs[0]
+    for k in range(1, len(xs)):
+        if ph[k] != ph[k - 1]:
+            mid = 0.5 * (xs[k - 1] + xs[k])
+            spans.append((start, mid, ph[k - 1]))
+            start = mid
+    spans.append((start, xs[-1], ph[-1]))
+    return spans
+
+
+def _shade(ax, spans, paper: bool) -> None:
+    for lo, hi, phase in spans:
+        ax.axvspan(lo, hi, color=PHASE_COLOURS.get(phase, "#ffffff"), zorder=0, lw=0)
+        ax.text(0.5 * (lo + hi), 1.02, phase, transform=ax.get_xaxis_transform(), ha="center", va="bottom",
+                fontsize=8)
+    if paper:
+        for b in PAPER_BOUNDARIES:
+            ax.axvline(b, color="0.4", ls=":", lw=0.8, zorder=1)
+
+
+def _figure(panels: int, height: float = 2.4):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(panels, 1, figsize=(6.0, height * panels), sharex=True, squeeze=False)
+    return fig, axes[:, 0]
+
+
+def figure_mass(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
+    """Fig. 8: M_m, M_b, M_e (over M_i) against x."""
+    fig, axes = _figure(1, 3.4)
+    ax = axes[0]
+    _shade(ax, phase_spans(x, states), paper_boundaries)
+    for key, marker in (("M_m", "o"), ("M_b", "s"), ("M_e", "^")):
+        ax.plot(x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/M_i$")
+    ax.set_ylim(-0.05, 1.1)
+    ax.set_xlabel(r"$r_{\min}/(R_t + R_i)$")
+    ax.set_ylabel("fraction of $M_i$")
+    ax.legend(fontsize=8, loc="center left")
+    fig.tight_layout()
+    return fig
+
+
+def figure_angular_momentum(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
+    """Fig. 9: L_m, L_b, L_e (over L_ini) against x."""
+    fig, axes = _figure(1, 3.4)
+    ax = axes[0]
+    _shade(ax, phase_spans(x, states), paper_boundaries)
+    for key, marker in (("L_m", "o"), ("L_b", "s"), ("L_e", "^")):
+        ax.plot(x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/L_{{ini}}$")
+    ax.set_xlabel(r"$r_{\min}/(R_t + R_i)$")
+    ax.set_ylabel(r"fraction of $L_{ini}$")
+    ax.legend(fontsize=8, loc="center left")
+    fig.tight_layout()
+    return fig
+
+
+def figure_largest(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
+    """Fig. 10: the largest aggregate's mass, orbital and specific angular momentum."""
+    fig, axes = _figure(3)
+    labels = (("largest_mass", r"$M/M_i$"), ("largest_L_orb", r"$L_{orb}/L_{ini}$"),
+              ("largest_l_spec", r"$l/(L_{ini}/M_i)$"))
+    spans = phase_spans(x, states)
+    for ax, (key, label) in zip(axes, labels):
+        _shade(ax, spans, paper_boundaries)
+        ax.plot(x, series[key], "o-", ms=4, lw=1, color="k")
+        ax.set_ylabel(label)
+    axes[0].axhline(0.5, color="0.5", lw=0.6, ls="--")
+    axes[-1].set_xlabel(r"$r_{\min}/(R_t + R_i)$")
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, stem: Path) -> list[Path]:
+    """PNG and PDF next to each other; returns both paths."""
+    import matplotlib.pyplot as plt
+
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+    fig.savefig(paths[0], dpi=130)
+    fig.savefig(paths[1])
+    plt.close(fig)
+    return paths

@@ -1,0 +1,138 @@
+"""The sweep catalogue: one SQLite file (stdlib sqlite3) in the sweep folder.
+
+Only the coordinating process (the sweep command, or the Dask client) writes it.  A run's row
+goes pending → running → done | failed; its results are written in the same transaction that
+marks it done, so a result is never lost or counted twice.  Rows left "running" by a sweep that
+died are reset to pending when the next sweep opens the folder (the folder lock guarantees that
+no other sweep is using them).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import time
+from pathlib import Path
+from typing import Any, Iterator
+
+from .. import __version__
+from ..config import RunConfig, from_dict
+
+__all__ = ["Catalog", "CatalogError", "RESULT_COLUMNS"]
+
+RESULT_COLUMNS = ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass", "largest_L_orb",
+                  "largest_l_spec", "n_central", "n_aggregates")
+
+SCHEMA = f"""
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    id TEXT PRIMARY KEY,
+    folder TEXT NOT NULL UNIQUE,
+    x REAL NOT NULL, mass_ratio REAL NOT NULL, vinf REAL NOT NULL, gamma REAL NOT NULL,
+    particles INTEGER NOT NULL,
+    config TEXT NOT NULL,
+    origin TEXT NOT NULL DEFAULT 'grid',
+    depth INTEGER NOT NULL DEFAULT 0,
+    status TEXT NOT NULL DEFAULT 'pending' CHECK (status IN ('pending', 'running', 'done', 'failed')),
+    attempts INTEGER NOT NULL DEFAULT 0,
+    error TEXT,
+    worker TEXT,
+    started REAL, finished REAL, wall_time_s REAL, steps INTEGER,
+    outcome TEXT,
+    {", ".join(f"{c} REAL" for c in RESULT_COLUMNS)},
+    result TEXT
+);
+"""
+
+
+class CatalogError(RuntimeError):
+    """A catalogue that cannot be used (different configuration, corrupt file, …)."""
+
+
+class Catalog:
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+        try:
+            self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
+            self.db.row_factory = sqlite3.Row
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.executescript(SCHEMA)
+        except sqlite3.DatabaseError as exc:
+            raise CatalogError(f"{self.path}: not a usable sweep catalogue ({exc})") from None
+
+    def close(self) -> None:
+        self.db.close()
+
+    # ---------------------------------------------------------------- identity of the sweep
+    def bind(self, base_digest: str, description: dict[str, Any]) -> None:
+        """Claims an empty catalogue for a sweep configuration, or checks that it is the same one."""
+        row = self.db.execute("SELECT value FROM meta WHERE key = 'base_digest'").fetchone()
+        if row is None:
+            with self.db:
+                self.db.execute("BEGIN")
+                self.db.execute("INSERT INTO meta VALUES ('base_digest', ?)", (base_digest,))
+                self.db.execute("INSERT INTO meta VALUES ('created', ?)", (time.strftime("%Y-%m-%dT%H:%M:%S"),))
+                self.db.execute("INSERT INTO meta VALUES ('version', ?)", (__version__,))
+                self.db.execute("INSERT INTO meta VALUES ('spec', ?)", (json.dumps(description),))
+        elif row["value"] != base_digest:
+            raise CatalogError(
+                f"{self.path} belongs to a sweep with different run options (digest {row['value']}, this one "
+                f"{base_digest}): use another folder; nothing was changed")
+        else:
+            self.db.execute("UPDATE meta SET value = ? WHERE key = 'spec'", (json.dumps(description),))
+
+    def meta(self) -> dict[str, str]:
+        return {r["key"]: r["value"] for r in self.db.execute("SELECT key, value FROM meta")}
+
+    # ---------------------------------------------------------------- rows
+    def add(self, cfg: RunConfig, folder: str, origin: str = "grid", depth: int = 0) -> bool:
+        """Adds a pending run unless it is already there; returns whether it was new."""
+        cur = self.db.execute(
+            "INSERT OR IGNORE INTO runs (id, folder, x, mass_ratio, vinf, gamma, particles, config, origin, depth) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (cfg.digest(), folder, cfg.x, cfg.mass_ratio, cfg.vinf, cfg.gamma, cfg.particles,
+             json.dumps(cfg.to_dict()), origin, depth))
+        return cur.rowcount == 1
+
+    def reset_stale(self) -> int:
+        """Rows left 'running' by a dead sweep go back to pending (call with the folder lock held)."""
+        return self.db.execute("UPDATE runs SET status = 'pending', worker = NULL WHERE status = 'running'").rowcount
+
+    def todo(self) -> list[sqlite3.Row]:
+        return list(self.db.execute("SELECT * FROM runs WHERE status IN ('pending', 'failed') ORDER BY gamma, vinf, "
+                                    "mass_ratio, x"))
+
+    def mark_running(self, run_id: str, worker: str) -> None:
+        self.db.execute("UPDATE runs SET status = 'running', worker = ?, started = ?, attempts = attempts + 1, "
+                        "error = NULL WHERE id = ?", (worker, time.time(), run_id))
+
+    def mark_done(self, run_id: str, summary: dict[str, Any]) -> None:
+        values = [summary.get(c) for c in RESULT_COLUMNS]
+        with self.db:
+            self.db.execute("BEGIN IMMEDIATE")
+            cur = self.db.execute(
+                f"UPDATE runs SET status = 'done', finished = ?, wall_time_s = ?, steps = ?, outcome = ?, "
+                f"{', '.join(f'{c} = ?' for c in RESULT_COLUMNS)}, result = ?, error = NULL "
+                f"WHERE id = ? AND status != 'done'",
+                (time.time(), summary.get("wall_time_s"), summary.get("steps"), summary.get("outcome"), *values,
+                 json.dumps(summary), run_id))
+            if cur.rowcount != 1:
+                raise CatalogError(f"run {run_id} is not in the catalogue or is already done")
+
+    def mark_failed(self, run_id: str, error: str) -> None:
+        self.db.execute("UPDATE runs SET status = 'failed', finished = ?, error = ? WHERE id = ?",
+                        (time.time(), error[:2000], run_id))
+
+    def rows(self, status: str | None = None) -> list[sqlite3.Row]:
+        q = "SELECT * FROM runs" + (" WHERE status = ?" if status else "") + " ORDER BY gamma, vinf, mass_ratio, x"
+        return list(self.db.execute(q, (status,) if status else ()))
+
+    def counts(self) -> dict[str, int]:
+        return {r["status"]: r["n"] for r in self.db.execute("SELECT status, COUNT(*) AS n FROM runs GROUP BY status")}
+
+    def config_of(self, row: sqlite3.Row) -> RunConfig:
+        return from_dict(json.loads(row["config"]), f"catalogue row {row['id']}")
+
+    def __iter__(self) -> Iterator[sqlite3.Row]:
+        return iter(self.rows())

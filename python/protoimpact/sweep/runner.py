@@ -1,0 +1,265 @@
+"""Executing a sweep: bodies relaxed once, runs on a local process pool or a Dask cluster, the
+catalogue written by this (coordinating) process only, adaptive refinement of phase boundaries.
+
+Concurrency: the sweep folder is locked (``fcntl.flock`` on ``.lock``) for the whole sweep, so two
+sweeps never work in the same folder; each run lives in its own folder, and an interrupted run is
+resumed from its checkpoint by the next attempt (``protoimpact.run.resume_run``).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import socket
+import traceback
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..config import RunConfig, from_dict
+from .catalog import Catalog, CatalogError
+from .plan import SweepSpec, config_for, expand_grid, run_folder_name
+
+__all__ = ["run_sweep", "execute_run", "summarise", "SweepFolder", "refinement_candidates"]
+
+
+class SweepFolder:
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+
+    catalog = property(lambda self: self.path / "catalog.sqlite")
+    runs = property(lambda self: self.path / "runs")
+    lock = property(lambda self: self.path / ".lock")
+    spec = property(lambda self: self.path / "sweep.json")
+
+
+def summarise(folder: Path) -> dict[str, Any]:
+    """What the catalogue keeps of a finished run: its record and its analysis."""
+    info = json.loads((folder / "run.json").read_text())
+    analysis = json.loads((folder / "analysis.json").read_text()) if (folder / "analysis.json").exists() else None
+    if analysis is None:
+        raise RuntimeError(f"{folder}: the run finished but has no analysis ({info.get('analysis_error')})")
+    red, big = analysis["redistribution"], analysis["largest"] or {}
+    return {
+        "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "outcome": analysis["outcome"],
+        "M_m": red["M_m"], "M_b": red["M_b"], "M_e": red["M_e"], "M_iso": red["M_iso"],
+        "L_m": red["L_m"], "L_b": red["L_b"], "L_e": red["L_e"],
+        "largest_mass": big.get("mass", 0.0), "largest_L_orb": big.get("L_orb", 0.0),
+        "largest_l_spec": big.get("l_spec", 0.0), "largest_class": big.get("class"),
+        "n_central": analysis["central"]["n"], "n_aggregates": len(analysis["aggregates"]),
+        "redistribution": red, "aggregates": [{k: a[k] for k in ("index", "n", "n_t", "n_i", "a", "e", "class")}
+                                              for a in analysis["aggregates"]],
+        "central": {k: analysis["central"][k] for k in ("n", "n_t", "n_i", "mass")},
+        "isolated": analysis["isolated"], "time_tP": info.get("time_tP"),
+    }
+
+
+def execute_run(config: dict[str, Any], folder: str, threads: int | None = None) -> dict[str, Any]:
+    """Runs (or resumes) one run of a sweep in ``folder`` and returns its summary.  Runs in a
+    worker process; touches nothing but its own run folder (and the shared body cache)."""
+    if threads:
+        os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
+    from ..run import RunFolder, resume_run, start_run
+
+    cfg = from_dict(config, "sweep task")
+    path = Path(folder)
+    if (path / "config.toml").exists():
+        resume_run(path, quiet=True, wait=True)  # an orphaned worker may still finish it: wait
+    else:
+        start_run(cfg, path, quiet=True)
+    return summarise(RunFolder(path).path)
+
+
+def _init_worker(threads: int) -> None:
+    os.environ["RAYON_NUM_THREADS"] = str(threads)
+    _die_with_parent()
+
+
+def _die_with_parent() -> None:
+    """Linux: the worker gets SIGKILL when the sweep process dies (PR_SET_PDEATHSIG), so a killed
+    sweep leaves no orphan writing a run folder.  Elsewhere the run-folder lock still keeps a
+    resumed sweep from writing a folder that an orphan is using."""
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+
+
+def refinement_candidates(rows: list[Any], spec: SweepSpec) -> list[tuple[float, float, float, float, int]]:
+    """Midpoints between x neighbours (same mass ratio, v_∞, γ) that ended in different outcome
+    states, while the gap exceeds the tolerance and the depth limit allows."""
+    groups: dict[tuple, list] = {}
+    for r in rows:
+        groups.setdefault((r["mass_ratio"], r["vinf"], r["gamma"]), []).append(r)
+    out = []
+    for (q, v, g), members in groups.items():
+        members.sort(key=lambda r: r["x"])
+        for a, b in zip(members, members[1:]):
+            if a["status"] != "done" or b["status"] != "done" or a["outcome"] == b["outcome"]:
+                continue
+            depth = max(a["depth"], b["depth"]) + 1
+            if depth > spec.refine_depth or b["x"] - a["x"] <= spec.refine_tolerance:
+                continue
+            out.append((round(0.5 * (a["x"] + b["x"]), 10), q, v, g, depth))
+    return out
+
+
+@dataclass
+class _Task:
+    run_id: str
+    folder: Path
+
+
+def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = None, threads: int | None = None,
+              scheduler: str | None = None, log: Callable[[str], None] | None = None,
+              progress: bool = True) -> SweepFolder:
+    """Runs every pending run of ``spec`` in the sweep folder ``out`` (resuming what was
+    interrupted, retrying what failed), refines phase boundaries, and returns the folder."""
+    say = log or (lambda msg: None)
+    sf = SweepFolder(out)
+    sf.path.mkdir(parents=True, exist_ok=True)
+    sf.runs.mkdir(exist_ok=True)
+    lock = open(sf.lock, "a+")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise CatalogError(f"sweep folder {sf.path} is in use by another sweep") from None
+    try:
+        catalog = Catalog(sf.catalog)
+        try:
+            catalog.bind(spec.base_digest(), spec.to_dict())
+            stale = catalog.reset_stale()
+            if stale:
+                say(f"{stale} run(s) interrupted by an earlier sweep will be resumed")
+            for cfg in expand_grid(spec):
+                catalog.add(cfg, run_folder_name(cfg))
+            _prepare_bodies(catalog, say)
+            executor = _make_executor(workers, threads, scheduler)
+            try:
+                while True:
+                    _execute_pending(catalog, sf, executor, say, progress)
+                    new = 0
+                    for x, q, v, g, depth in refinement_candidates(catalog.rows(), spec):
+                        cfg = config_for(spec, x, q, v, g)
+                        new += catalog.add(cfg, run_folder_name(cfg), origin="refine", depth=depth)
+                    if not new:
+                        break
+                    say(f"refinement: {new} new run(s) between x values of different outcome")
+            finally:
+                executor.close()
+        finally:
+            catalog.close()
+    finally:
+        fcntl.flock(lock, fcntl.LOCK_UN)
+        lock.close()
+    return sf
+
+
+def _prepare_bodies(catalog: Catalog, say: Callable[[str], None]) -> None:
+    """Relax every distinct body once, here, so that the workers find them in the cache."""
+    from ..bodies import get_body
+    from ..run import body_requests
+
+    seen = set()
+    for row in catalog.todo():
+        for req in body_requests(catalog.config_of(row)):
+            if req.digest() not in seen:
+                seen.add(req.digest())
+                get_body(req, progress=say)
+
+
+class _LocalExecutor:
+    def __init__(self, workers: int, threads: int) -> None:
+        import multiprocessing as mp
+
+        self.threads = threads
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                                        initializer=_init_worker, initargs=(threads,))
+        self.name = f"local pool ({workers} × {threads} thread(s))"
+
+    def submit(self, cfg: dict, folder: str):
+        return self.pool.submit(execute_run, cfg, folder, self.threads)
+
+    def wait(self, futures):
+        done, _ = wait(futures, return_when=FIRST_COMPLETED)
+        return done
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _DaskExecutor:
+    def __init__(self, address: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise CatalogError("--scheduler needs Dask distributed: pip install 'protoimpact[dask]'") from None
+        try:
+            self.client = Client(address, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise CatalogError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        self.name = f"Dask scheduler {address}"
+
+    def submit(self, cfg: dict, folder: str):
+        return self.client.submit(execute_run, cfg, folder, None, pure=False)
+
+    def wait(self, futures):
+        from distributed import wait as dwait
+
+        return dwait(list(futures), return_when="FIRST_COMPLETED").done
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def _make_executor(workers: int | None, threads: int | None, scheduler: str | None):
+    if scheduler:
+        return _DaskExecutor(scheduler)
+    cores = os.cpu_count() or 1
+    threads = threads or 1
+    workers = workers or max(1, cores // threads)
+    return _LocalExecutor(workers, threads)
+
+
+def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool) -> None:
+    rows = catalog.todo()
+    if not rows:
+        return
+    say(f"{len(rows)} run(s) to do on {executor.name}")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(rows), unit="run", dynamic_ncols=True)
+    futures: dict[Any, _Task] = {}
+    for row in rows:
+        folder = sf.runs / row["folder"]
+        catalog.mark_running(row["id"], executor.name)
+        futures[executor.submit(json.loads(row["config"]), str(folder))] = _Task(row["id"], folder)
+    try:
+        while futures:
+            for fut in executor.wait(futures.keys()):
+                task = futures.pop(fut)
+                try:
+                    summary = fut.result()
+                except KeyboardInterrupt:
+                    raise
+                except BaseException as exc:  # a failed run is recorded, the sweep goes on
+                    catalog.mark_failed(task.run_id, f"{type(exc).__name__}: {exc}\n"
+                                                     + "".join(traceback.format_exception(exc))[-1500:])
+                    say(f"run {task.folder.name} failed: {type(exc).__name__}: {exc}")
+                else:
+                    catalog.mark_done(task.run_id, summary)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix_str(", ".join(f"{k} {v}" for k, v in sorted(catalog.counts().items())))
+    finally:
+        if bar is not None:
+            bar.close()

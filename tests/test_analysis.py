@@ -1,0 +1,323 @@
+"""Aggregate analysis (SPEC §5–7): Table 1, Table 2's classes, synthetic snapshots with known
+answers, SWIFT snapshots, bad input."""
+
+import itertools
+import json
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from protoimpact import engine, units
+from protoimpact.analysis import (AnalysisError, AnalysisParams, ParticleSet, analyze, analyze_file,
+                                  classify_orbit, hill_radius, mass_radius, orbit_from_state)
+from protoimpact.analysis.report import format_table, to_jsonable
+from protoimpact.polytrope import Polytrope, polytropic_k
+from protoimpact.snapshot import SnapshotError
+
+K4 = polytropic_k(4.0)
+M0 = 1.06 / 21_200  # the paper's particle mass
+
+
+# --------------------------------------------------------------------------- Table 1
+def _orbit_for(s: bool, p: bool, u: bool):
+    """(a, e) with the given P and U for contact 2, Hill radius 240."""
+    if u:
+        return (-5.0, 1.5) if p else (-0.5, 1.5)  # hyperbolas: q = |a|(e − 1) = 2.5 or 0.25
+    return (10.0, 0.5) if p else (10.0, 0.9)      # q = 5 or 1, apocentre 15 or 19 < R_h
+
+
+@pytest.mark.parametrize("s, p, u", list(itertools.product([True, False], repeat=3)))
+def test_classify_orbit_reproduces_all_eight_rows_of_table_1(s, p, u):
+    a, e = _orbit_for(s, p, u)
+    expected = ("escaping" if (s and u) or (not s and p and u) else
+                "bounded" if p and not u else "merging")
+    assert classify_orbit(a, e, s, 2.0, 240.0) == expected
+    # Table 1 read row by row
+    table = {(True, True): "escaping", (False, True): "escaping"} if u else {}
+    if not u:
+        table = {(True, True): "bounded", (False, True): "bounded", (True, False): "merging", (False, False): "merging"}
+    if u and not p and not s:
+        table[(False, False)] = "merging"
+    assert classify_orbit(a, e, s, 2.0, 240.0) == table.get((s, p), expected)
+
+
+def test_leaving_the_hill_sphere_on_an_ellipse_is_escaping():
+    # e < 1 but apocentre a(1 + e) > R_h
+    assert classify_orbit(200.0, 0.5, True, 2.0, 240.0) == "escaping"
+    assert classify_orbit(200.0, 0.5, False, 2.0, 240.0) == "escaping"  # P holds: q = 100
+
+
+# (x, n_c, [(n, a, e, class)]) — the paper's Table 2
+TABLE_2 = [
+    (0.60, 20960, [(30, 8.1, 0.824, "bounded"), (15, 69.5, 0.978, "bounded"), (6, 19.9, 1.108, "escaping"),
+                   (4, 8.4, 1.286, "escaping"), (2, 11.5, 1.185, "escaping"), (2, 53.2, 1.038, "escaping")]),
+    (0.70, 20498, [(699, 6.3, 0.783, "merging"), (2, 4.3, 0.923, "merging")]),
+    (1.35, 20258, [(871, 83.9, 1.029, "escaping"), (4, 9.3, 3.328, "escaping"), (3, 7.8, 2.559, "escaping"),
+                   (3, 7.9, 2.297, "escaping"), (2, 4.9, 2.623, "escaping")]),
+    (1.75, 20003, [(1188, 48.5, 0.946, "bounded")]),
+    (2.50, 20000, [(1200, 1198.2, 0.997, "escaping")]),
+]
+
+
+@pytest.mark.parametrize("x, n_c, rows", TABLE_2)
+def test_table_2_classes_follow_from_n_a_e_whatever_the_sign_of_r_dot_v(x, n_c, rows):
+    m_c = n_c * M0
+    r_c = mass_radius(m_c, 4.0)
+    r_h = hill_radius(m_c)
+    for n, a, e, cls in rows:
+        contact = r_c + mass_radius(n * M0, 4.0)
+        # the paper tabulates |a|; a < 0 for the hyperbolas
+        signed_a = -a if e > 1 else a
+        for away in (True, False):
+            assert classify_orbit(signed_a, e, away, contact, r_h) == cls, (x, n, away)
+
+
+def test_hill_radius_of_the_paper():
+    assert hill_radius(1.06) == pytest.approx(240, rel=0.005)  # SPEC §5.5
+
+
+def test_the_paper_quotes_r_c_plus_r_a_1_44_for_x_0_7():
+    assert mass_radius(20498 * M0, 4.0) + mass_radius(699 * M0, 4.0) == pytest.approx(1.44, abs=0.005)
+
+
+def test_classify_orbit_rejects_nonsense():
+    with pytest.raises(ValueError, match="e must be"):
+        classify_orbit(1.0, -0.1, True, 1.0, 240.0)
+    with pytest.raises(ValueError, match="NaN"):
+        classify_orbit(float("nan"), 0.5, True, 1.0, 240.0)
+    with pytest.raises(ValueError, match="parabolic"):
+        classify_orbit(math.inf, 1.0, True, 1.0, 240.0)
+
+
+def test_orbit_from_state_matches_kepler():
+    mu, a, e = 1.2, 7.0, 0.6
+    q = a * (1 - e)
+    v_q = math.sqrt(mu * (1 + e) / q)
+    orb = orbit_from_state(np.array([q, 0, 0]), np.array([0, v_q, 0]), mu)
+    assert orb.a == pytest.approx(a) and orb.e == pytest.approx(e)
+    assert orb.pericentre == pytest.approx(q) and orb.apocentre == pytest.approx(a * (1 + e))
+    hyp = orbit_from_state(np.array([q, 0, 0]), np.array([0, 1.5 * math.sqrt(2 * mu / q), 0]), mu)
+    assert hyp.a < 0 and hyp.e > 1 and hyp.pericentre == pytest.approx(q)
+    assert hyp.pericentre == pytest.approx(abs(hyp.a) * (hyp.e - 1))
+
+
+# --------------------------------------------------------------------------- synthetic snapshots
+def _ball(n, radius, rng):
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    return d * (radius * rng.random(n) ** (1 / 3))[:, None]
+
+
+def _kepler_state(mu, a, e, r, receding):
+    """Position on the x axis at distance r and the velocity of the conic (a, e) there."""
+    p = a * (1 - e * e)
+    cos_f = (p / r - 1) / e
+    sin_f = math.sqrt(max(0.0, 1 - cos_f**2)) * (1 if receding else -1)
+    h = math.sqrt(mu * p)
+    v_r = mu / h * e * sin_f
+    v_t = h / r
+    return np.array([r, 0.0, 0.0]), np.array([v_r, v_t, 0.0])
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    """A central body of 4,000 particles, three 150-particle clumps on a bounded, an escaping and
+    a merging orbit at 25–40 R_t, and 20 lone particles; per-particle fields from the engine."""
+    rng = np.random.default_rng(7)
+    parts, vels, origin, truth = [], [], [], {}
+    body = _ball(4000, 1.0, rng)
+    parts.append(body)
+    vels.append(np.zeros_like(body))
+    origin.append(np.zeros(4000, int))
+    m_c_guess = 4000 * M0
+    clumps = {"bounded": (60.0, 0.5, 30.0, True), "escaping": (-30.0, 2.0, 40.0, True),
+              "merging": (14.0, 0.95, 25.0, False)}
+    start = 4000
+    for k, (cls, (a, e, r, receding)) in enumerate(clumps.items()):
+        mu = m_c_guess + 150 * M0
+        x, v = _kepler_state(mu, a, e, r, receding)
+        rot = np.array([[math.cos(2.1 * k), -math.sin(2.1 * k), 0], [math.sin(2.1 * k), math.cos(2.1 * k), 0], [0, 0, 1]])
+        pos = rot @ x + _ball(150, 0.25, rng)
+        parts.append(pos)
+        vels.append(np.broadcast_to(rot @ v, (150, 3)) + rng.normal(scale=1e-4, size=(150, 3)))
+        origin.append(np.ones(150, int))
+        truth[cls] = set(range(start, start + 150))
+        start += 150
+    lone = []
+    while len(lone) < 20:  # far from every clump and from each other
+        d = rng.uniform(15, 50)
+        u = rng.normal(size=3)
+        u[2] *= 0.1
+        cand = d * u / np.linalg.norm(u)
+        if all(np.linalg.norm(cand - c) > 3 for c in lone) and all(
+                np.min(np.linalg.norm(p - cand, axis=1)) > 3 for p in parts[1:]):
+            lone.append(cand)
+    parts.append(np.array(lone))
+    vels.append(rng.normal(scale=0.3, size=(20, 3)))
+    origin.append(np.r_[np.zeros(10, int), np.ones(10, int)])
+    truth["lone"] = set(range(start, start + 20))
+    pos = np.concatenate(parts)
+    vel = np.concatenate(vels)
+    n = len(pos)
+    m = np.full(n, M0)
+    h = np.r_[np.full(4000, 0.11), np.full(450, 0.12), np.full(20, 0.1)]
+    f = engine.compute_fields(pos, vel, m, h, gamma=4.0, K=K4, gravity=False)
+    ps = ParticleSet(positions=pos, velocities=vel, masses=m, h=f["h"], density=f["density"],
+                     pressure=f["pressure"], sound_speed=f["sound_speed"], origin=np.concatenate(origin))
+    return ps, truth
+
+
+def test_synthetic_snapshot_membership_and_classes_are_recovered_exactly(synthetic):
+    ps, truth = synthetic
+    res = analyze(ps)
+    label = res["_label"]
+    assert res["central"]["n"] == 4000
+    assert res["central"]["iterations"] >= 1
+    assert len(res["aggregates"]) == 3
+    for agg in res["aggregates"]:
+        members = set(np.flatnonzero(label == agg["index"] - 1).tolist())
+        cls = agg["class"]
+        assert members == truth[cls], cls
+        assert agg["n"] == 150 and agg["n_i"] == 150 and agg["n_t"] == 0
+    assert set(np.flatnonzero(label < -1).tolist()) == truth["lone"]
+    assert res["isolated"]["n"] == 20 and res["isolated"]["n_i"] == 10
+
+
+def test_aggregate_orbits_are_the_ones_they_were_placed_on(synthetic):
+    ps, _ = synthetic
+    res = analyze(ps)
+    by_class = {a["class"]: a for a in res["aggregates"]}
+    assert by_class["bounded"]["a"] == pytest.approx(60.0, rel=0.05)
+    assert by_class["bounded"]["e"] == pytest.approx(0.5, abs=0.02)
+    assert by_class["escaping"]["e"] == pytest.approx(2.0, abs=0.05) and by_class["escaping"]["a"] < 0
+    assert by_class["merging"]["pericentre"] < 1.5
+
+
+def test_bookkeeping_partition_and_mass_split(synthetic):
+    ps, _ = synthetic
+    res = analyze(ps)
+    label = res["_label"]
+    n = len(ps.masses)
+    counts = res["central"]["n"] + sum(a["n"] for a in res["aggregates"]) + res["isolated"]["n"]
+    assert counts == n and len(label) == n
+    red = res["redistribution"]
+    assert red["M_m"] + red["M_b"] + red["M_e"] + red["M_iso"] == pytest.approx(1.0, abs=1e-12)
+    tot = red["total"]
+    assert tot["M_m"] + tot["M_b"] + tot["M_e"] + tot["M_iso"] == pytest.approx(1.0, abs=1e-12)
+    assert red["M_b"] == pytest.approx(150 / 460) and red["M_e"] == pytest.approx(150 / 460)
+    # angular momentum: the parts add up to the total by construction
+    parts = red["L_m"] + red["L_b"] + red["L_e"] + red["L_aggregate_spins"] + red["L_isolated"] + red["L_rest"]
+    assert parts == pytest.approx(red["L_total"], abs=1e-12)
+    json.dumps(to_jsonable(res), allow_nan=False)
+    text = format_table(res)
+    assert "central body" in text and "outcome:" in text
+
+
+def test_clumps_too_close_to_the_central_body_stay_unlinked(synthetic):
+    """SPEC §5.3: the linking length shrinks with distance; a target-density clump at 3 R_t does
+    not link, and is reported as unlinked, not as an aggregate."""
+    ps, _ = synthetic
+    g = np.arange(-3, 4) * 0.15  # a lattice clump: no chance pair closer than its spacing
+    lattice = np.stack(np.meshgrid(g, g, g), axis=-1).reshape(-1, 3)
+    lattice = lattice[np.linalg.norm(lattice, axis=1) < 0.5]
+    pos = np.concatenate([ps.positions[:4000], np.array([3.0, 0, 0]) + lattice])
+    k = len(lattice)
+    n = len(pos)
+    vel = np.zeros((n, 3))
+    h = np.full(n, 0.11)
+    f = engine.compute_fields(pos, vel, np.full(n, M0), h, gamma=4.0, K=K4, gravity=False)
+    res = analyze(ParticleSet(positions=pos, velocities=vel, masses=np.full(n, M0), h=h, density=f["density"],
+                              pressure=f["pressure"], sound_speed=f["sound_speed"], origin=np.zeros(n, int)))
+    assert res["aggregates"] == []
+    assert res["isolated"]["n"] == k and res["isolated"]["n_unlinked"] > 0.8 * k
+
+
+def test_vector_isolation_option_runs_and_differs_in_definition(synthetic):
+    ps, _ = synthetic
+    res = analyze(ps, AnalysisParams(isolation="vector"))
+    assert res["params"]["isolation"] == "vector"
+    assert res["central"]["n"] == 4000
+
+
+# --------------------------------------------------------------------------- files
+def _write_swift(path, ps, *, length_cm, mass_g, time_s, kernel_gamma=1.825742, sound=True, drop=None):
+    with h5py.File(path, "w") as f:
+        u = f.create_group("Units")
+        u.attrs["Unit mass in cgs (U_M)"] = [mass_g]
+        u.attrs["Unit length in cgs (U_L)"] = [length_cm]
+        u.attrs["Unit time in cgs (U_t)"] = [time_s]
+        u.attrs["Unit current in cgs (U_I)"] = [1.0]
+        u.attrs["Unit temperature in cgs (U_T)"] = [1.0]
+        f.create_group("Header").attrs["Time"] = [0.0]
+        p = f.create_group("PartType0")
+        lu = units.LENGTH_SI * 100 / length_cm
+        mu = units.MASS_SI * 1000 / mass_g
+        tu = units.TIME_SI / time_s
+        data = {"Coordinates": ps.positions * lu, "Velocities": ps.velocities * lu / tu, "Masses": ps.masses * mu,
+                "SmoothingLengths": ps.h * lu * 2 / kernel_gamma, "Densities": ps.density * mu / lu**3,
+                "Pressures": ps.pressure * mu / (lu * tu**2), "ParticleIDs": np.arange(len(ps.masses)) + 100,
+                "MaterialIDs": np.where(ps.origin == 1, 401, 400)}
+        if sound:
+            data["SoundSpeeds"] = ps.sound_speed * lu / tu
+        for name, arr in data.items():
+            if name != drop:
+                p[name] = arr
+
+
+def test_swift_snapshot_in_cgs_gives_the_same_answer(synthetic, tmp_path):
+    ps, truth = synthetic
+    direct = analyze(ps)
+    path = tmp_path / "swift.hdf5"
+    _write_swift(path, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)  # km, 10^24 g, s
+    for load in ({"impactor_material": 401}, {"impactor_ids": (4100, 4100 + 470)}):
+        res = analyze_file(path, **load, r_t=1.0, m_t=1.0)
+        assert [a["n"] for a in res["aggregates"]] == [a["n"] for a in direct["aggregates"]]
+        assert [a["class"] for a in res["aggregates"]] == [a["class"] for a in direct["aggregates"]]
+        np.testing.assert_array_equal(res["_label"], direct["_label"])
+        assert res["central"]["mass"] == pytest.approx(direct["central"]["mass"], rel=1e-12)
+    # without SoundSpeeds, c from γ
+    path2 = tmp_path / "nosound.hdf5"
+    _write_swift(path2, ps, length_cm=1e5, mass_g=1e24, time_s=1.0, sound=False)
+    with pytest.raises(AnalysisError, match="give gamma"):
+        analyze_file(path2, impactor_material=401)
+    res = analyze_file(path2, impactor_material=401, gamma=4.0, r_t=1.0, m_t=1.0)
+    np.testing.assert_array_equal(res["_label"], direct["_label"])
+
+
+def test_bad_snapshots_are_named(synthetic, tmp_path):
+    ps, _ = synthetic
+    with pytest.raises(SnapshotError, match="no such snapshot"):
+        analyze_file(tmp_path / "missing.hdf5")
+    junk = tmp_path / "junk.hdf5"
+    junk.write_bytes(b"\0" * 1000)
+    with pytest.raises(SnapshotError, match="junk.hdf5: not a readable HDF5"):
+        analyze_file(junk)
+    nodens = tmp_path / "nodens.hdf5"
+    _write_swift(nodens, ps, length_cm=1e5, mass_g=1e24, time_s=1.0, drop="Densities")
+    with pytest.raises(SnapshotError, match="PartType0/Densities"):
+        analyze_file(nodens, impactor_material=401)
+    full = tmp_path / "full.hdf5"
+    _write_swift(full, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)
+    with pytest.raises(AnalysisError, match="tell the target and impactor apart"):
+        analyze_file(full)
+    cut = tmp_path / "cut.hdf5"
+    cut.write_bytes(full.read_bytes()[: full.stat().st_size // 2])
+    with pytest.raises(SnapshotError, match="cut.hdf5"):
+        analyze_file(cut, impactor_material=401)
+
+
+def test_no_central_body_and_nan_are_errors(synthetic):
+    from protoimpact.analysis.aggregates import find_central_body
+
+    ps, _ = synthetic
+    rng = np.random.default_rng(0)
+    two = np.concatenate([_ball(100, 0.3, rng) + [10, 0, 0], _ball(100, 0.3, rng) - [10, 0, 0]])
+    with pytest.raises(AnalysisError, match="no particles inside 1.1"):
+        find_central_body(two, np.ones(200), None, 1.1)
+    bad = ps.positions.copy()
+    bad[5, 1] = np.nan
+    with pytest.raises(AnalysisError, match="positions contains NaN"):
+        ParticleSet(positions=bad, velocities=ps.velocities, masses=ps.masses, h=ps.h, density=ps.density,
+                    pressure=ps.pressure, sound_speed=ps.sound_speed, origin=ps.origin)

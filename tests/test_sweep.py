@@ -1,0 +1,195 @@
+"""Sweeps: the plan, the SQLite catalogue, resume after a kill, adaptive refinement, Dask, the
+report (issue 5)."""
+
+import json
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from protoimpact.config import ConfigError, RunConfig
+from protoimpact.cli import main
+from protoimpact.sweep import Catalog, CatalogError, SweepSpec, parse_values, run_sweep
+from protoimpact.sweep.runner import refinement_candidates
+
+BASE = dict(particles=1000, relax_time=4.0, check_time=0.5, t_end=3.0, snapshot_every=3.0)
+
+
+def spec(**grid):
+    return SweepSpec(base=RunConfig(**BASE), **grid)
+
+
+def test_parse_values_lists_and_ranges():
+    assert parse_values("0.05,1.35,2.5", "x") == (0.05, 1.35, 2.5)
+    assert parse_values("0.1:0.5:0.1", "x") == pytest.approx((0.1, 0.2, 0.3, 0.4, 0.5))
+    assert parse_values("1,1,0.5", "x") == (0.5, 1.0)
+    for bad, msg in (("", "empty"), ("1:0.5:0.1", "inverted"), ("a,b", "cannot read"), ("0:1:0", "step")):
+        with pytest.raises(ConfigError, match=msg):
+            parse_values(bad, "x")
+
+
+def test_sweep_spec_refuses_bad_runs_before_any_work():
+    with pytest.raises(ConfigError, match="x must be > 0"):
+        spec(x=(0.5, -1.0))
+    with pytest.raises(ConfigError, match="empty list"):
+        spec(x=())
+    with pytest.raises(ConfigError, match="mass_ratio"):
+        spec(x=(1.0,), mass_ratio=(0.06, 2.0))
+
+
+def test_refinement_bisects_between_different_outcomes():
+    s = spec(x=(0.05, 2.5), refine_depth=2, refine_tolerance=0.1)
+    rows = [{"x": 0.05, "mass_ratio": 0.06, "vinf": 0.0, "gamma": 4.0, "status": "done", "outcome": "merging",
+             "depth": 0},
+            {"x": 2.5, "mass_ratio": 0.06, "vinf": 0.0, "gamma": 4.0, "status": "done", "outcome": "passing",
+             "depth": 0}]
+    assert refinement_candidates(rows, s) == [(1.275, 0.06, 0.0, 4.0, 1)]
+    rows[1]["depth"] = 2
+    assert refinement_candidates(rows, s) == []  # depth limit
+    rows[1].update(depth=0, outcome="merging")
+    assert refinement_candidates(rows, s) == []  # same outcome
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweeps") / "local"
+    run_sweep(spec(x=(0.05, 2.5)), out, workers=2, threads=1, progress=False)
+    return out
+
+
+def _catalogue(path):
+    db = sqlite3.connect(path / "catalog.sqlite")
+    db.row_factory = sqlite3.Row
+    rows = [dict(r) for r in db.execute("SELECT * FROM runs ORDER BY x")]
+    db.close()
+    return rows
+
+
+def test_local_sweep_fills_the_catalogue(local_sweep):
+    rows = _catalogue(local_sweep)
+    assert [r["x"] for r in rows] == [0.05, 2.5]
+    assert all(r["status"] == "done" and r["attempts"] == 1 for r in rows)
+    merged, passed = rows
+    assert merged["outcome"] == "merging" and merged["M_m"] > 0.9
+    assert passed["outcome"] == "passing" and passed["largest_mass"] > 0.9
+    for r in rows:
+        assert (local_sweep / "runs" / r["folder"] / "analysis.json").exists()
+        summary = json.loads(r["result"])
+        assert summary["outcome"] == r["outcome"]
+
+
+def test_same_sweep_again_skips_what_is_done(local_sweep):
+    before = _catalogue(local_sweep)
+    run_sweep(spec(x=(0.05, 2.5)), local_sweep, workers=1, threads=1, progress=False)
+    assert _catalogue(local_sweep) == before
+
+
+def test_a_different_configuration_is_refused_and_nothing_touched(local_sweep):
+    before = _catalogue(local_sweep)
+    other = SweepSpec(base=RunConfig(**{**BASE, "particles": 1100}), x=(0.05,))
+    with pytest.raises(CatalogError, match="different run options"):
+        run_sweep(other, local_sweep, workers=1, progress=False)
+    assert _catalogue(local_sweep) == before
+
+
+def test_second_sweep_in_the_same_folder_is_refused_while_one_runs(tmp_path):
+    import fcntl
+
+    out = tmp_path / "busy"
+    out.mkdir()
+    with open(out / ".lock", "a+") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        with pytest.raises(CatalogError, match="in use by another sweep"):
+            run_sweep(spec(x=(0.05,)), out, workers=1, progress=False)
+
+
+def test_killed_sweep_resumes_and_every_run_ends_done_exactly_once(tmp_path):
+    out = tmp_path / "killed"
+    args = ["sweep", "--quiet", "--out", str(out), "--x", "0.05,0.6,2.5", "--particles", "1000", "--t-end", "3",
+            "--snapshot-every", "0.5", "--workers", "1", "--threads", "1"]
+    toml = tmp_path / "relax.toml"
+    toml.write_text("relax_time = 4.0\ncheck_time = 0.5\n")
+    args += ["--config", str(toml)]
+    code = "import sys; from protoimpact.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", code, *args])
+    t0 = time.monotonic()
+    while True:  # kill it once the first run is done and the second has snapshots
+        time.sleep(0.1)
+        assert proc.poll() is None, "the sweep ended before it could be killed"
+        assert time.monotonic() - t0 < 300
+        if (out / "catalog.sqlite").exists():
+            try:
+                rows = _catalogue(out)
+            except sqlite3.Error:
+                continue
+            if sum(r["status"] == "done" for r in rows) >= 1 and any(
+                    r["status"] == "running" and list((out / "runs" / r["folder"] / "snapshots").glob("*.hdf5"))
+                    for r in rows if (out / "runs" / r["folder"] / "snapshots").exists()):
+                break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    rows = _catalogue(out)
+    assert any(r["status"] == "running" for r in rows)
+    assert main(args) == 0
+    rows = _catalogue(out)
+    assert [r["status"] for r in rows] == ["done"] * 3
+    assert len({r["id"] for r in rows}) == 3
+    first_done = [r for r in rows if r["attempts"] == 1]
+    assert first_done, "the run finished before the kill must not have been run again"
+    for r in rows:
+        info = json.loads((out / "runs" / r["folder"] / "run.json").read_text())
+        assert info["status"] == "done"
+    assert (out / "report.html").exists() and (out / "summary.csv").exists()
+
+
+def test_dask_local_cluster_gives_the_same_catalogue(local_sweep, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "dask"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, env={"RAYON_NUM_THREADS": "1"}) as cluster:
+        run_sweep(spec(x=(0.05, 2.5)), out, scheduler=cluster.scheduler_address, progress=False)
+    a, b = _catalogue(local_sweep), _catalogue(out)
+    keys = ("id", "x", "status", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass",
+            "n_central", "n_aggregates", "steps")
+    assert [{k: r[k] for k in keys} for r in a] == [{k: r[k] for k in keys} for r in b]
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    with pytest.raises(CatalogError, match="cannot reach the Dask scheduler"):
+        run_sweep(spec(x=(0.05,)), tmp_path / "s", scheduler="tcp://127.0.0.1:9", progress=False)
+
+
+def test_report_files_are_valid(local_sweep):
+    from PIL import Image
+
+    from protoimpact.report import build_report
+
+    paths = build_report(local_sweep)
+    html = paths["report"].read_text()
+    assert html.count("data:image/png;base64,") >= 3 and "Table 3" in html and "f₁" in html
+    pngs = sorted(paths["figures"].glob("*.png"))
+    assert len(pngs) == 3 and len(sorted(paths["figures"].glob("*.pdf"))) == 3
+    for p in pngs:
+        with Image.open(p) as im:
+            im.verify()
+    res = json.loads(paths["results"].read_text())
+    grp = res["groups"][0]
+    assert grp["boundaries"][0]["from"] == "merging" and grp["boundaries"][0]["to"] == "passing"
+    assert grp["table3"]["M_m"]["f2"] > 0
+    lines = paths["summary"].read_text().splitlines()
+    assert lines[0].startswith("x,mass_ratio") and len(lines) == 3
+
+
+def test_cli_sweep_bad_input(tmp_path, capsys):
+    assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--x", "1:0.5:0.1"]) == 2
+    assert "inverted" in capsys.readouterr().err
+    assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--x", "0.5", "--particles", "300"]) == 2
+    assert "fewer than N_SPH" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text("x = [0.5]\nvelocity = 3\n")
+    assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--config", str(bad)]) == 2
+    assert "unknown key" in capsys.readouterr().err
