@@ -117,3 +117,11 @@ def test_physics_commands_reject_bad_input(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "error" in err and message in err
+
+
+def test_bench_analysis_json(tmp_path, capsys):
+    path = tmp_path / "an.json"
+    assert main(["bench", "--analysis", "--sizes", "3000", "--json", str(path)]) == 0
+    row = json.loads(path.read_text())["analysis"][0]
+    assert row["N"] == 3000 and row["analysis_s"] > 0 and row["central"] > 2000
+    assert "analysis s" in capsys.readouterr().out

@@ -193,3 +193,31 @@ def test_cli_sweep_bad_input(tmp_path, capsys):
     bad.write_text("x = [0.5]\nvelocity = 3\n")
     assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--config", str(bad)]) == 2
     assert "unknown key" in capsys.readouterr().err
+
+
+def test_map_figure_for_a_swept_mass_ratio(tmp_path):
+    from PIL import Image
+
+    from protoimpact.plots import sweep_figures as sf
+
+    rows = [{"x": x, "mass_ratio": q, "M_m": 1 - x / 3, "M_b": 0.1, "M_e": x / 3,
+             "outcome": "merging" if x < 1 else "passing"} for x in (0.5, 1.0, 2.0) for q in (0.06, 0.2)]
+    png, pdf = sf.save(sf.figure_map(rows, "mass_ratio", "q"), tmp_path / "map")
+    with Image.open(png) as im:
+        im.verify()
+    assert pdf.stat().st_size > 0
+    assert [s[2] for s in sf.phase_spans([0.5, 1.0, 2.0], ["merging", "merging", "passing"])] == ["I", "V"]
+
+
+def test_plot_and_movie_of_a_run(local_sweep, tmp_path, capsys):
+    from PIL import Image
+
+    run_dir = next((local_sweep / "runs").iterdir())
+    snap = sorted((run_dir / "snapshots").glob("*.hdf5"))[-1]
+    assert main(["plot", str(snap), "--out", str(tmp_path / "p.png"), "--extent", "5"]) == 0
+    assert main(["movie", str(run_dir), "--out", str(tmp_path / "m.gif")]) == 0
+    for name in ("p.png", "p-aggregates.png", "m.gif"):
+        with Image.open(tmp_path / name) as im:
+            im.verify()
+    with Image.open(tmp_path / "m.gif") as im:
+        assert im.n_frames == len(list((run_dir / "snapshots").glob("*.hdf5")))

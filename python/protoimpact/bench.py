@@ -160,3 +160,53 @@ def write_json(rows: list[dict[str, Any]], path: str) -> None:
     with open(tmp, "w") as f:
         json.dump(doc, f, indent=2)
     os.replace(tmp, path)
+
+
+# --------------------------------------------------------------------------------------------
+# analysis benchmark (issue 4): the aggregate analysis of a post-collision-like state
+# --------------------------------------------------------------------------------------------
+def debris_state(n: int, seed: int = 3) -> dict[str, np.ndarray]:
+    """A final-state-like snapshot of n particles (20 : 1.2 split): the target on its
+    Lane–Emden lattice, the impactor as a tidal arc 2–40 R_t long of clumps and spray with
+    velocities of a Keplerian stream."""
+    from .bodies import place_particles
+    from .polytrope import Polytrope
+
+    rng = np.random.default_rng(seed)
+    n_t = int(round(n / 1.06))
+    n_i = n - n_t
+    target = place_particles(Polytrope.from_mass(1.0), n_t, seed)
+    s = np.sort(rng.uniform(0, 1, n_i))
+    d = 2.0 + 38.0 * s**1.5
+    phi = 1.5 * s
+    clumps = (np.floor(s * 40) % 3 == 0)
+    jitter = np.where(clumps[:, None], 0.05, 0.4) * rng.normal(size=(n_i, 3)) * np.sqrt(d)[:, None] * 0.1
+    arc = np.stack([d * np.cos(phi), d * np.sin(phi), np.zeros(n_i)], axis=1) + jitter
+    v = np.sqrt(2.0 / d)[:, None] * np.stack([np.cos(phi), np.sin(phi), np.zeros(n_i)], axis=1)
+    pos = np.concatenate([target, arc])
+    vel = np.concatenate([np.zeros_like(target), v + 1e-3 * rng.normal(size=(n_i, 3))])
+    m = np.full(n, 1.06 / n)
+    h = np.r_[np.full(n_t, 0.112 * (20_000 / n_t) ** (1 / 3)), np.full(n_i, 0.3)]
+    return {"positions": pos, "velocities": vel, "masses": m, "h": h,
+            "origin": np.r_[np.zeros(n_t, np.int8), np.ones(n_i, np.int8)]}
+
+
+def measure_analysis(n: int, repeats: int = 3) -> dict[str, Any]:
+    """Wall time of protoimpact.analysis.analyze (engine eq. 17 sum included) on debris_state(n)."""
+    from .analysis import ParticleSet, analyze
+    from .engine import compute_fields
+    from .polytrope import polytropic_k
+
+    st = debris_state(n)
+    f = compute_fields(st["positions"], st["velocities"], st["masses"], st["h"], gamma=4.0, K=polytropic_k(4.0),
+                       gravity=False, h_max=1.0)
+    times = []
+    for _ in range(repeats):
+        ps = ParticleSet(positions=st["positions"], velocities=st["velocities"], masses=st["masses"], h=st["h"],
+                         density=f["density"], pressure=f["pressure"], sound_speed=f["sound_speed"],
+                         origin=st["origin"], l_ini=1.0)
+        t0 = time.perf_counter()
+        res = analyze(ps)
+        times.append(time.perf_counter() - t0)
+    return {"N": n, "analysis_s": min(times), "analysis_s_all": times, "aggregates": len(res["aggregates"]),
+            "isolated": res["isolated"]["n"], "central": res["central"]["n"]}

@@ -21,6 +21,17 @@ def _sizes(text: str) -> list[int]:
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
+    if args.analysis:
+        import json
+
+        rows = [bench.measure_analysis(n) for n in args.sizes]
+        print(f"{'N':>9} {'analysis s':>11} {'aggregates':>11} {'isolated':>9} {'central':>8}")
+        for r in rows:
+            print(f"{r['N']:>9} {r['analysis_s']:>11.3f} {r['aggregates']:>11} {r['isolated']:>9} {r['central']:>8}")
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump({"analysis": rows}, f, indent=2)
+        return 0
     conventions = list(bench.CONVENTIONS) if args.convention == "both" else [args.convention]
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     rows = bench.run(args.sizes, conventions, args.steps, args.sample, progress=log)
@@ -270,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--sample", type=int, default=1000, help="particles checked against direct gravity")
     b.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     b.add_argument("--quiet", action="store_true", help="no progress messages")
+    b.add_argument("--analysis", action="store_true",
+                   help="time the aggregate analysis of a debris-like state instead of engine steps")
     b.set_defaults(func=cmd_bench)
 
     body = sub.add_parser("body", help="polytrope of a given mass: radius, K, central density and pressure, a(γ), b(γ)")

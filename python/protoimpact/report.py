@@ -97,6 +97,11 @@ def build_report(sweep_dir: str | Path) -> dict[str, Path]:
         results["groups"].append({"mass_ratio": q, "vinf": v, "gamma": g, "n_runs": len(members),
                                   "phases": [list(s) for s in sf.phase_spans(x, states)],
                                   "boundaries": _boundaries(members), "table3": table3})
+    # beyond the paper: maps over (x, mass ratio | v_∞ | γ) when the sweep varies them
+    for axis, label in (("mass_ratio", "$M_i/M_t$"), ("vinf", r"$v_\infty/v_{esc}$"), ("gamma", r"$\gamma$")):
+        if len({r[axis] for r in done}) > 1:
+            paths = sf.save(sf.figure_map(done, axis, label), figdir / f"map-{axis}")
+            figures.append((f"map over x and {axis}", paths[0]))
     write_json_atomic(root / "results.json", results)
     html_path = root / "report.html"
     write_text_atomic(html_path, _html(meta, rows, results, figures))

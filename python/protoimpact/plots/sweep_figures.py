@@ -110,3 +110,29 @@ def save(fig, stem: Path) -> list[Path]:
     fig.savefig(paths[1])
     plt.close(fig)
     return paths
+
+
+STATE_MARKERS = {"merging": "o", "multiple impact": "D", "disruption escaping": "^", "trapping": "s",
+                 "passing": "v", "undetermined": "x"}
+
+
+def figure_map(rows, axis: str, label: str):
+    """Beyond the paper: M_m, M_b, M_e over the (x, ``axis``) plane for a sweep that varies
+    ``axis`` (mass ratio, v_∞ or γ); the marker shape is the outcome state."""
+    fig, axes = _figure(3, 2.6)
+    x = np.array([r["x"] for r in rows], dtype=float)
+    y = np.array([r[axis] for r in rows], dtype=float)
+    states = [r["outcome"] for r in rows]
+    for ax, key in zip(axes, ("M_m", "M_b", "M_e")):
+        values = np.array([r[key] if r[key] is not None else np.nan for r in rows], dtype=float)
+        for state, marker in STATE_MARKERS.items():
+            sel = np.array([s == state for s in states])
+            if sel.any():
+                sc = ax.scatter(x[sel], y[sel], c=values[sel], vmin=0, vmax=1, cmap="viridis", marker=marker,
+                                s=40, edgecolors="k", linewidths=0.3, label=state)
+        ax.set_ylabel(label)
+        ax.set_title(f"${key[0]}_{key[2]}/M_i$", fontsize=9)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel(r"$r_{\min}/(R_t + R_i)$")
+    fig.colorbar(sc, ax=list(axes), shrink=0.6, label="fraction of $M_i$")
+    return fig

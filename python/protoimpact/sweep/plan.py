@@ -18,8 +18,8 @@ GRID_KEYS = ("x", "mass_ratio", "vinf", "gamma")
 
 #: named sweeps; "quick" is the README's main job (≤ 15 minutes on 2 cores)
 PRESETS: dict[str, dict[str, Any]] = {
-    "quick": {"x": (0.05, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.75, 2.0, 2.5), "particles": 2120, "t_end": 10.0,
-              "snapshot_every": 2.5, "refine_depth": 1},
+    "quick": {"x": (0.05, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.75, 2.0, 2.5), "particles": 2120, "t_end": 14.3,
+              "snapshot_every": 1.0, "refine_depth": 1},
     "paper": {"x": PAPER_X, "particles": 21_200, "t_end": 14.3, "snapshot_every": 1.0, "refine_depth": 2},
 }
 
