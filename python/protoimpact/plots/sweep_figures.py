@@ -105,7 +105,8 @@ def save(fig, stem: Path) -> list[Path]:
     """PNG and PDF next to each other; returns both paths."""
     import matplotlib.pyplot as plt
 
-    paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+    # not with_suffix: a stem like "fig8-q0.06-v0-g4" has dots that are not a suffix
+    paths = [stem.parent / f"{stem.name}.png", stem.parent / f"{stem.name}.pdf"]
     fig.savefig(paths[0], dpi=130)
     fig.savefig(paths[1])
     plt.close(fig)

@@ -48,7 +48,7 @@ def summarise(folder: Path) -> dict[str, Any]:
         "M_m": red["M_m"], "M_b": red["M_b"], "M_e": red["M_e"], "M_iso": red["M_iso"],
         "L_m": red["L_m"], "L_b": red["L_b"], "L_e": red["L_e"],
         "largest_mass": big.get("mass", 0.0), "largest_L_orb": big.get("L_orb", 0.0),
-        "largest_l_spec": big.get("l_spec", 0.0), "largest_class": big.get("class"),
+        "largest_l_spec": big.get("l_spec"), "largest_class": big.get("class"),  # undefined without one
         "n_central": analysis["central"]["n"], "n_aggregates": len(analysis["aggregates"]),
         "redistribution": red, "aggregates": [{k: a[k] for k in ("index", "n", "n_t", "n_i", "a", "e", "class")}
                                               for a in analysis["aggregates"]],
