@@ -13,6 +13,7 @@ from protoimpact import engine, units
 from protoimpact.analysis import (AnalysisError, AnalysisParams, ParticleSet, analyze, analyze_file,
                                   classify_orbit, hill_radius, mass_radius, orbit_from_state)
 from protoimpact.analysis.report import format_table, to_jsonable
+from protoimpact.paper import TABLE_2 as PAPER_TABLE_2
 from protoimpact.polytrope import Polytrope, polytropic_k
 from protoimpact.snapshot import SnapshotError
 
@@ -49,16 +50,8 @@ def test_leaving_the_hill_sphere_on_an_ellipse_is_escaping():
     assert classify_orbit(200.0, 0.5, False, 2.0, 240.0) == "escaping"  # P holds: q = 100
 
 
-# (x, n_c, [(n, a, e, class)]) — the paper's Table 2
-TABLE_2 = [
-    (0.60, 20960, [(30, 8.1, 0.824, "bounded"), (15, 69.5, 0.978, "bounded"), (6, 19.9, 1.108, "escaping"),
-                   (4, 8.4, 1.286, "escaping"), (2, 11.5, 1.185, "escaping"), (2, 53.2, 1.038, "escaping")]),
-    (0.70, 20498, [(699, 6.3, 0.783, "merging"), (2, 4.3, 0.923, "merging")]),
-    (1.35, 20258, [(871, 83.9, 1.029, "escaping"), (4, 9.3, 3.328, "escaping"), (3, 7.8, 2.559, "escaping"),
-                   (3, 7.9, 2.297, "escaping"), (2, 4.9, 2.623, "escaping")]),
-    (1.75, 20003, [(1188, 48.5, 0.946, "bounded")]),
-    (2.50, 20000, [(1200, 1198.2, 0.997, "escaping")]),
-]
+# (x, n_c, [(n, a, e, class)]) — the paper's Table 2 (protoimpact.paper)
+TABLE_2 = [(x, c[0], [(n, a, e, cls) for _, n, _, _, a, e, cls in rows]) for x, (c, rows) in PAPER_TABLE_2.items() if rows]
 
 
 @pytest.mark.parametrize("x, n_c, rows", TABLE_2)

@@ -342,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
     sw.add_argument("--out", metavar="DIR", required=True, help="sweep folder (created, or resumed if it is this sweep's)")
     sw.add_argument("--workers", type=int, default=None, help="local processes (default: cores / threads)")
-    sw.add_argument("--threads", type=int, default=None, help="engine threads per run (default 1)")
+    sw.add_argument("--threads", type=int, default=None, help="engine threads per run (default: 1 below 10,000 particles, else all cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786")
     sw.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     sw.set_defaults(func=cmd_sweep)

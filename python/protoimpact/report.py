@@ -18,7 +18,7 @@ from .sweep.catalog import RESULT_COLUMNS, Catalog
 
 __all__ = ["build_report", "PAPER_TABLE_3", "INTEGRATION_RULE"]
 
-PAPER_TABLE_3 = {"M_m": (1.17, 0.96), "M_m+M_b": (2.98, 1.54)}
+from .paper import TABLE_3 as PAPER_TABLE_3
 INTEGRATION_RULE = ("m(x) piecewise linear between the sampled x, m = 1 on [0, x_min] and m = 0 beyond x_max; "
                     "f₁ = 2∫m x dx and f₂ = ∫m dx integrated exactly for that interpolant (SPEC §8).")
 SUMMARY_COLUMNS = ("x", "mass_ratio", "vinf", "gamma", "particles", "status", "outcome", *RESULT_COLUMNS,

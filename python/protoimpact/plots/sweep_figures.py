@@ -14,8 +14,7 @@ __all__ = ["PHASE_OF_STATE", "phase_spans", "figure_mass", "figure_angular_momen
 PHASE_OF_STATE = {"merging": "I", "multiple impact": "II", "disruption escaping": "III", "trapping": "IV",
                   "passing": "V", "undetermined": "?"}
 PHASE_COLOURS = {"I": "#d9e6f2", "II": "#f2e6d9", "III": "#e6f2d9", "IV": "#f2d9e6", "V": "#e8e8e8", "?": "#ffffff"}
-#: approximate phase boundaries of the paper (SPEC §7, Fig. 8), in x
-PAPER_BOUNDARIES = (0.65, 1.0, 1.5, 1.85)
+from ..paper import PHASE_BOUNDARIES as PAPER_BOUNDARIES  # noqa: E402  (SPEC §7, Fig. 8)
 
 
 def phase_spans(x: Sequence[float], states: Sequence[str]) -> list[tuple[float, float, str]]:

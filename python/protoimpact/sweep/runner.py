@@ -141,7 +141,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
             for cfg in expand_grid(spec):
                 catalog.add(cfg, run_folder_name(cfg))
             _prepare_bodies(catalog, say)
-            executor = _make_executor(workers, threads, scheduler)
+            executor = _make_executor(workers, threads, scheduler, spec.base.particles)
             try:
                 while True:
                     _execute_pending(catalog, sf, executor, say, progress)
@@ -219,11 +219,13 @@ class _DaskExecutor:
         self.client.close()
 
 
-def _make_executor(workers: int | None, threads: int | None, scheduler: str | None):
+def _make_executor(workers: int | None, threads: int | None, scheduler: str | None, particles: int = 0):
     if scheduler:
         return _DaskExecutor(scheduler)
     cores = os.cpu_count() or 1
-    threads = threads or 1
+    # Measured on 2 cores: 2,120 particles run best as one run per core; 21,200 particles as one
+    # run on both cores (0.139 s/step) rather than two single-threaded runs (0.43 s/step each).
+    threads = threads or (1 if particles < 10_000 else cores)
     workers = workers or max(1, cores // threads)
     return _LocalExecutor(workers, threads)
 
