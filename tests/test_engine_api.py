@@ -173,3 +173,39 @@ def test_velocity_damping_decays_exactly_exponentially():
     np.testing.assert_allclose(sim.velocities, vel * np.exp(-1.0 / 0.5), rtol=1e-12)
     with pytest.raises(ValueError, match="damping_time"):
         engine.Simulation(pos, vel, np.full(n, 1.0 / n), np.full(n, 0.3), gamma=2.0, K=1.0, damping_time=0.0)
+
+
+def test_snapshot_hydro_eq17_sum_matches_brute_force():
+    """The scalar eq. 17 sum Σ_k m_k (P_j/ρ_j² + P_k/ρ_k² + Π_jk) dW/dr(r_jk, h_jk) of the engine
+    (pressure_contact) against all pairs in numpy; and its vector sibling against hydro_accelerations."""
+    from protoimpact import _core
+
+    rng = np.random.default_rng(5)
+    n = 300
+    pos = rng.uniform(-1, 1, (n, 3))
+    vel = rng.normal(scale=0.3, size=(n, 3))
+    m = rng.uniform(0.5, 1.5, n) / n
+    h = rng.uniform(0.15, 0.3, n)
+    rho = rng.uniform(0.5, 2.0, n)
+    p = rng.uniform(0.1, 1.0, n)
+    c = np.sqrt(2.0 * p / rho)
+    acc, contact = _core.snapshot_hydro(pos, vel, m, h, rho, p, c, {"alpha": 1.0, "beta": 2.0, "eta2": 0.01})
+    dx = pos[:, None, :] - pos[None, :, :]
+    r = np.linalg.norm(dx, axis=2)
+    hjk = 0.5 * (h[:, None] + h[None, :])
+    q = r / hjk
+    dwdr = np.where(q < 1, (9 * q**2 - 12 * q), np.where(q < 2, -3 * (2 - q) ** 2, 0.0)) / (4 * np.pi * hjk**4)
+    dv = vel[:, None, :] - vel[None, :, :]
+    vr = np.einsum("ijk,ijk->ij", dv, dx)
+    mu = np.where(vr < 0, hjk * vr / (r**2 + 0.01 * hjk**2), 0.0)
+    cjk = 0.5 * (c[:, None] + c[None, :])
+    rhojk = 0.5 * (rho[:, None] + rho[None, :])
+    term = p[:, None] / rho[:, None] ** 2 + p[None, :] / rho[None, :] ** 2 + (-cjk * mu + 2 * mu**2) / rhojk
+    np.fill_diagonal(dwdr, 0.0)
+    expected = np.sum(m[None, :] * term * dwdr, axis=1)
+    np.testing.assert_allclose(contact, expected, rtol=1e-10, atol=1e-14)
+    assert np.all(contact <= 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(r[..., None] > 0, dx / r[..., None], 0.0)
+    expected_acc = -np.sum((m[None, :] * term * dwdr)[..., None] * unit, axis=1)
+    np.testing.assert_allclose(acc, expected_acc, rtol=1e-9, atol=1e-12)
