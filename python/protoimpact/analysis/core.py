@@ -108,6 +108,36 @@ def _z_angular_momentum(m: np.ndarray, r: np.ndarray, v: np.ndarray) -> float:
     return float(np.sum(m * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])))
 
 
+def _classify(orb, contact: float, r_hill: float) -> str:
+    if orb.e != 1.0:
+        return classify_orbit(orb.a, orb.e, orb.moving_away, contact, r_hill)
+    # an exactly parabolic orbit (never met in practice): by its pericentre h²/(2μ)
+    return "escaping" if orb.pericentre > contact or orb.moving_away else "merging"
+
+
+def _aggregate_record(k: int, idx: np.ndarray, ps: ParticleSet, imp: np.ndarray, r_c: np.ndarray, v_c: np.ndarray,
+                      m_c: float, r_central: float, r_hill: float) -> dict[str, Any]:
+    """Mass, orbit about the central body (μ = G(M_c + M_a)), Table 1 class, orbital (reduced-mass)
+    and spin angular momentum of aggregate k with member indices ``idx`` (SPEC §5.4–6, §7)."""
+    m, pos, vel = ps.masses[idx], ps.positions[idx], ps.velocities[idx]
+    from_imp = imp[idx]
+    m_a = float(m.sum())
+    r_a = np.average(pos, axis=0, weights=m) - r_c
+    v_a = np.average(vel, axis=0, weights=m) - v_c
+    orb = orbit_from_state(r_a, v_a, ps.g * (m_c + m_a))
+    radius = mass_radius(m_a, ps.gamma, ps.m_t, ps.r_t)
+    reduced = m_c * m_a / (m_c + m_a)
+    return {
+        "index": k + 1, "n": len(idx), "n_t": int((~from_imp).sum()), "n_i": int(from_imp.sum()),
+        "mass": m_a, "mass_impactor": float(m[from_imp].sum()), "mass_target": float(m[~from_imp].sum()),
+        "position": r_a.tolist(), "velocity": v_a.tolist(), "distance": float(np.linalg.norm(r_a)),
+        "radius": radius, "a": orb.a, "e": orb.e, "pericentre": orb.pericentre, "apocentre": orb.apocentre,
+        "moving_away": orb.moving_away, "class": _classify(orb, r_central + radius, r_hill),
+        "L_orb": reduced * float(orb.h[2]),
+        "L_spin": _z_angular_momentum(m, pos - (r_a + r_c), vel - (v_a + v_c)),
+    }
+
+
 def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[str, Any]:
     """The full analysis of one snapshot as a JSON-friendly dict (see docs/analysis.md)."""
     started = time.perf_counter()
@@ -146,29 +176,12 @@ def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[
     # 4.–6. each aggregate: orbit about the central body and Table 1 class
     r_hill = hill_radius(m_c, params.hill_distance_au)
     r_central = mass_radius(m_c, ps.gamma, ps.m_t, ps.r_t)
-    aggregates = []
-    for k in range(n_agg):
-        sel = label == k
-        m_a = float(m[sel].sum())
-        r_a = np.average(pos[sel], axis=0, weights=m[sel]) - r_c
-        v_a = np.average(vel[sel], axis=0, weights=m[sel]) - v_c
-        mu = ps.g * (m_c + m_a)
-        orb = orbit_from_state(r_a, v_a, mu)
-        radius = mass_radius(m_a, ps.gamma, ps.m_t, ps.r_t)
-        cls = classify_orbit(orb.a, orb.e, orb.moving_away, r_central + radius, r_hill) if orb.e != 1.0 else (
-            "escaping" if orb.pericentre > r_central + radius or orb.moving_away else "merging")
-        reduced = m_c * m_a / (m_c + m_a)
-        l_orb = reduced * float(orb.h[2])
-        rel = pos[sel] - (r_a + r_c)
-        vrel = vel[sel] - (v_a + v_c)
-        aggregates.append({
-            "index": k + 1, "n": int(sel.sum()), "n_t": int((sel & ~imp).sum()), "n_i": int((sel & imp).sum()),
-            "mass": m_a, "mass_impactor": float(m[sel & imp].sum()), "mass_target": float(m[sel & ~imp].sum()),
-            "position": r_a.tolist(), "velocity": v_a.tolist(), "distance": float(np.linalg.norm(r_a)),
-            "radius": radius, "a": orb.a, "e": orb.e, "pericentre": orb.pericentre, "apocentre": orb.apocentre,
-            "moving_away": orb.moving_away, "class": cls, "L_orb": l_orb,
-            "L_spin": _z_angular_momentum(m[sel], rel, vrel),
-        })
+    # member indices of every aggregate at once (a loop of label == k masks is O(n_agg · N))
+    in_agg = np.flatnonzero(label >= 0)
+    in_agg = in_agg[np.argsort(label[in_agg], kind="stable")]
+    bounds = np.searchsorted(label[in_agg], np.arange(n_agg + 1))
+    aggregates = [_aggregate_record(k, in_agg[bounds[k]:bounds[k + 1]], ps, imp, r_c, v_c, m_c, r_central, r_hill)
+                  for k in range(n_agg)]
 
     # 7. redistribution (SPEC §7)
     central_spin = _z_angular_momentum(m[members], pos[members] - r_c, vel[members] - v_c)
@@ -188,7 +201,7 @@ def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[
         agg_mass = {}
         for c in key:
             idx = [a["index"] - 1 for a in by_class[c]]
-            agg_mass[c] = float(m[np.isin(label, idx) & origin_mask].sum()) if idx else 0.0
+            agg_mass[c] = float(m[np.isin(label, idx) & origin_mask].sum()) if idx else 0.0  # one pass per class
         return {
             "M_m": (float(m[members & origin_mask].sum()) + agg_mass["merging"]) / total,
             "M_b": agg_mass["bounded"] / total,
