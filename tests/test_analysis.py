@@ -314,3 +314,24 @@ def test_no_central_body_and_nan_are_errors(synthetic):
     with pytest.raises(AnalysisError, match="positions contains NaN"):
         ParticleSet(positions=bad, velocities=ps.velocities, masses=ps.masses, h=ps.h, density=ps.density,
                     pressure=ps.pressure, sound_speed=ps.sound_speed, origin=ps.origin)
+
+
+def _result(largest, aggregates=(), M_m=0.0, M_e=0.0):
+    return {"largest": largest, "aggregates": list(aggregates), "impactor_mass": 1.0,
+            "redistribution": {"M_m": M_m, "M_b": 0.0, "M_e": M_e, "M_iso": 0.0}}
+
+
+def test_outcome_rules_in_order():
+    from protoimpact.analysis import outcome_state
+
+    agg = lambda cls, m: {"class": cls, "mass": m, "mass_impactor": m}  # noqa: E731
+    assert outcome_state(_result(agg("escaping", 0.95), [agg("escaping", 0.95)], M_e=0.95)) == "passing"
+    assert outcome_state(_result(agg("bounded", 0.8), [agg("bounded", 0.8)])) == "trapping"
+    assert outcome_state(_result(agg("escaping", 0.7), [agg("escaping", 0.7)], M_m=0.3, M_e=0.7)) == "disruption escaping"
+    assert outcome_state(_result(agg("merging", 0.5), [agg("merging", 0.5)], M_m=0.9)) == "multiple impact"
+    assert outcome_state(_result(agg("bounded", 0.3), [agg("bounded", 0.3)], M_m=0.7)) == "multiple impact"
+    # crumbs decide nothing: a 2 % escaping or bounded aggregate leaves a merger a merger
+    assert outcome_state(_result(agg("escaping", 0.02), [agg("escaping", 0.02)], M_m=0.9, M_e=0.02)) == "merging"
+    assert outcome_state(_result(agg("bounded", 0.02), [agg("bounded", 0.02)], M_m=0.9)) == "merging"
+    assert outcome_state(_result(None, M_m=1.0)) == "merging"
+    assert outcome_state(_result(None, M_m=0.3)) == "undetermined"

@@ -221,3 +221,14 @@ def test_plot_and_movie_of_a_run(local_sweep, tmp_path, capsys):
             im.verify()
     with Image.open(tmp_path / "m.gif") as im:
         assert im.n_frames == len(list((run_dir / "snapshots").glob("*.hdf5")))
+
+
+def test_reanalyse_rewrites_results_without_running(local_sweep, monkeypatch):
+    from protoimpact.sweep import runner
+
+    before = _catalogue(local_sweep)
+    monkeypatch.setattr(runner, "execute_run", lambda *a, **k: pytest.fail("ran a simulation"))
+    assert runner.reanalyse(local_sweep) == 2
+    after = _catalogue(local_sweep)
+    assert [r["outcome"] for r in after] == [r["outcome"] for r in before]
+    assert [r["M_m"] for r in after] == [r["M_m"] for r in before]

@@ -227,6 +227,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from .report import build_report
 
+    if args.reanalyze:
+        from .sweep.runner import reanalyse
+
+        reanalyse(args.sweep_dir, log=lambda msg: print(msg, file=sys.stderr))
     paths = build_report(args.sweep_dir)
     print(paths["report"])
     return 0
@@ -349,6 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("report", help="summary CSV, figures, Table 3 and the HTML report of a sweep folder")
     rp.add_argument("sweep_dir")
+    rp.add_argument("--reanalyze", action="store_true",
+                    help="first re-run the analysis of every finished run (after a change of its rules)")
     rp.set_defaults(func=cmd_report)
 
     pl = sub.add_parser("plot", help="x–y projection of a snapshot by origin, and its aggregate map")

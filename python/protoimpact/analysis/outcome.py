@@ -10,8 +10,9 @@ this order to the final snapshot, with every threshold a parameter (fractions of
    is not intact), or the escaping aggregates hold ≥ ``major`` of M_i: tidal disruption, a large
    part of the impactor leaves (phase III).  (A few escaping crumbs do not make a disruption.)
 4. **multiple impact** — aggregates on merging orbits hold ≥ ``reimpact`` (0.1) of M_i, or the
-   largest aggregate is bounded with less than ``major`` of M_i: the impactor survived the first
-   contact as a large aggregate that falls back or stays erratically bound (phase II).
+   largest aggregate is bounded with a mass between ``reimpact`` and ``major`` of M_i: the impactor
+   survived the first contact as a large aggregate that falls back or stays erratically bound
+   (phase II).  Crumbs below ``reimpact`` decide no state.
 5. **merging** — otherwise, when the central body and merging aggregates hold ≥ ``major`` of M_i
    (phase I).
 6. otherwise **undetermined** (reported, never forced into a class).
@@ -57,7 +58,7 @@ def outcome_state(result: dict[str, Any], rules: OutcomeRules = OutcomeRules()) 
         return "disruption escaping"
     if m_i > 0 and merging_aggregates / m_i >= rules.reimpact:
         return "multiple impact"
-    if largest is not None and largest["class"] == "bounded":
+    if largest is not None and largest["class"] == "bounded" and largest["mass"] >= rules.reimpact:
         return "multiple impact"
     if red["M_m"] >= rules.major:
         return "merging"

@@ -120,6 +120,13 @@ class Catalog:
             if cur.rowcount != 1:
                 raise CatalogError(f"run {run_id} is not in the catalogue or is already done")
 
+    def update_result(self, run_id: str, summary: dict[str, Any]) -> None:
+        """Replaces the results of a done run (after a re-analysis)."""
+        values = [summary.get(c) for c in RESULT_COLUMNS]
+        self.db.execute(
+            f"UPDATE runs SET outcome = ?, {', '.join(f'{c} = ?' for c in RESULT_COLUMNS)}, result = ? "
+            f"WHERE id = ? AND status = 'done'", (summary.get("outcome"), *values, json.dumps(summary), run_id))
+
     def mark_failed(self, run_id: str, error: str) -> None:
         self.db.execute("UPDATE runs SET status = 'failed', finished = ?, error = ? WHERE id = ?",
                         (time.time(), error[:2000], run_id))

@@ -8,6 +8,7 @@ resumed from its checkpoint by the next attempt (``protoimpact.run.resume_run``)
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
@@ -23,7 +24,7 @@ from ..config import RunConfig, from_dict
 from .catalog import Catalog, CatalogError
 from .plan import SweepSpec, config_for, expand_grid, run_folder_name
 
-__all__ = ["run_sweep", "execute_run", "summarise", "SweepFolder", "refinement_candidates"]
+__all__ = ["run_sweep", "execute_run", "summarise", "SweepFolder", "refinement_candidates", "reanalyse"]
 
 
 class SweepFolder:
@@ -126,12 +127,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
     sf = SweepFolder(out)
     sf.path.mkdir(parents=True, exist_ok=True)
     sf.runs.mkdir(exist_ok=True)
-    lock = open(sf.lock, "a+")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        raise CatalogError(f"sweep folder {sf.path} is in use by another sweep") from None
-    try:
+    with _sweep_lock(sf):
         catalog = Catalog(sf.catalog)
         try:
             catalog.bind(spec.base_digest(), spec.to_dict())
@@ -156,10 +152,46 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                 executor.close()
         finally:
             catalog.close()
-    finally:
-        fcntl.flock(lock, fcntl.LOCK_UN)
-        lock.close()
     return sf
+
+
+@contextlib.contextmanager
+def _sweep_lock(sf: SweepFolder):
+    lock = open(sf.lock, "a+")
+    try:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise CatalogError(f"sweep folder {sf.path} is in use by another sweep") from None
+        yield
+    finally:
+        lock.close()
+
+
+def reanalyse(out: str | os.PathLike, log: Callable[[str], None] | None = None) -> int:
+    """Re-runs the analysis of every finished run (e.g. after a change of the analysis or its
+    rules) and updates analysis.json and the catalogue; returns the number of runs updated."""
+    from ..analysis import analyze_file
+    from ..analysis.report import write_json
+    from ..run import RunFolder
+
+    sf = SweepFolder(out)
+    if not sf.catalog.is_file():
+        raise CatalogError(f"{sf.path} is not a sweep folder (no catalog.sqlite)")
+    with _sweep_lock(sf):
+        catalog = Catalog(sf.catalog)
+        try:
+            count = 0
+            for row in catalog.rows("done"):
+                folder = RunFolder(sf.runs / row["folder"])
+                write_json(analyze_file(folder.final_snapshot()), folder.analysis)
+                catalog.update_result(row["id"], summarise(folder.path))
+                count += 1
+            if log:
+                log(f"re-analysed {count} run(s)")
+            return count
+        finally:
+            catalog.close()
 
 
 def _prepare_bodies(catalog: Catalog, say: Callable[[str], None]) -> None:
