@@ -14,7 +14,7 @@ from protoimpact.analysis import (AnalysisError, AnalysisParams, ParticleSet, an
                                   classify_orbit, hill_radius, mass_radius, orbit_from_state)
 from protoimpact.analysis.report import format_table, to_jsonable
 from protoimpact.paper import TABLE_2 as PAPER_TABLE_2
-from protoimpact.polytrope import Polytrope, polytropic_k
+from protoimpact.polytrope import polytropic_k
 from protoimpact.snapshot import SnapshotError
 
 K4 = polytropic_k(4.0)

@@ -2,17 +2,14 @@
 
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
 
-import h5py
 import numpy as np
 import pytest
 
-from protoimpact import units
 from protoimpact.cli import main
 from protoimpact.config import ConfigError, RunConfig, dump_toml, from_dict, load_config
 from protoimpact.run import RunError, RunFolder, resume_run, snapshot_times, start_run

@@ -8,12 +8,11 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
 from protoimpact.config import ConfigError, RunConfig
 from protoimpact.cli import main
-from protoimpact.sweep import Catalog, CatalogError, SweepSpec, parse_values, run_sweep
+from protoimpact.sweep import CatalogError, SweepSpec, parse_values, run_sweep
 from protoimpact.sweep.runner import refinement_candidates
 
 BASE = dict(particles=1000, relax_time=4.0, check_time=0.5, t_end=3.0, snapshot_every=3.0)
