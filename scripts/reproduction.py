@@ -2,10 +2,16 @@
 
 Two stages, one command:
 
-    python scripts/reproduction.py [--cases DIR] [--sweep DIR] [--resolution DIR]
+    python scripts/reproduction.py [--cases DIR] [--sweep DIR] [--resolution DIR ...]
 
-1. collect: from the sweep folders that exist (defaults sweeps/paper-cases, sweeps/paper-x,
-   sweeps/resolution), the small result files are written to docs/reproduction/ (JSON, CSV,
+The sweeps it reads (run them first; each resumes if interrupted):
+
+    protoimpact sweep --x 0.05,0.6,0.7,1.35,1.75,2.5 --particles 21200 --out sweeps/paper-cases
+    protoimpact sweep --preset paper --out sweeps/paper-x
+    protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N   (N = 2120, 21200, 212000)
+
+1. collect: from the sweep folders that exist, the small result files are written to
+   docs/reproduction/ (JSON, CSV,
    figures) — these are committed, snapshots are not;
 2. render: docs/reproduction.md is written from the committed files alone, with
    docs/reproduction/notes.md (our findings on each difference) included.
@@ -60,8 +66,12 @@ def collect_sweep(sweep: Path) -> None:
         shutil.copy(png, figs / png.name)
 
 
-def collect_resolution(sweep: Path) -> None:
-    rows = _done_runs(sweep)
+def collect_resolution(sweeps: list[Path]) -> None:
+    """One sweep folder per particle number (N is a run option, not a grid axis):
+    protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N."""
+    rows = [r for sweep in sweeps for r in _done_runs(sweep)]
+    if not rows:
+        return
     with open(OUT / "resolution.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["particles", "x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass"])
@@ -148,15 +158,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cases", default=ROOT / "sweeps" / "paper-cases", type=Path)
     ap.add_argument("--sweep", default=ROOT / "sweeps" / "paper-x", type=Path)
-    ap.add_argument("--resolution", default=ROOT / "sweeps" / "resolution", type=Path)
+    ap.add_argument("--resolution", nargs="*", type=Path,
+                    default=sorted((ROOT / "sweeps").glob("resolution-*")), help="sweep folders of the resolution study")
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     if (args.cases / "catalog.sqlite").exists():
         collect_cases(args.cases)
     if (args.sweep / "summary.csv").exists():
         collect_sweep(args.sweep)
-    if (args.resolution / "catalog.sqlite").exists():
-        collect_resolution(args.resolution)
+    found = [p for p in args.resolution if (p / "catalog.sqlite").exists()]
+    if found:
+        collect_resolution(found)
     (ROOT / "docs" / "reproduction.md").write_text(render())
     print(ROOT / "docs" / "reproduction.md")
 
