@@ -30,7 +30,7 @@ import numpy as np
 
 from . import __version__, units
 
-__all__ = ["Snapshot", "write_snapshot", "read_snapshot", "SnapshotError", "atomic_path"]
+__all__ = ["Snapshot", "write_snapshot", "read_snapshot", "SnapshotError", "atomic_path", "open_particle_file"]
 
 UNIT_ATTRS = {
     "Unit mass in cgs (U_M)": units.MASS_SI * 1e3,
@@ -154,24 +154,32 @@ def _decode(value: Any) -> Any:
     return value
 
 
-def read_snapshot(path: str | os.PathLike, require: tuple[str, ...] = ("positions", "velocities", "masses")) -> Snapshot:
-    """Reads a protoimpact snapshot (internal units).
-
-    Raises :class:`SnapshotError` naming the file and the problem when it is missing,
-    not HDF5, truncated, lacks a ``require``-d field, has inconsistent lengths or NaN values.
-    """
+def open_particle_file(path: Path):
+    """The open HDF5 file at ``path``; SnapshotError naming the file if it is missing, not HDF5,
+    or has no PartType0 group.  Shared by every snapshot reader (ours and SWIFT's)."""
     import h5py
 
-    path = Path(path)
     if not path.is_file():
         raise SnapshotError(f"{path}: no such snapshot file")
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
         raise SnapshotError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
-        if "PartType0" not in f:
-            raise SnapshotError(f"{path}: no PartType0 group (not a particle snapshot)")
+    if "PartType0" not in f:
+        f.close()
+        raise SnapshotError(f"{path}: no PartType0 group (not a particle snapshot)")
+    return f
+
+
+def read_snapshot(path: str | os.PathLike, require: tuple[str, ...] = ("positions", "velocities", "masses")) -> Snapshot:
+    """Reads a protoimpact snapshot (internal units).
+
+    Raises :class:`SnapshotError` naming the file and the problem when it is missing,
+    not HDF5, truncated, lacks a ``require``-d field, has inconsistent lengths or NaN values.
+    """
+
+    path = Path(path)
+    with open_particle_file(path) as f:
         part = f["PartType0"]
         fields: dict[str, np.ndarray] = {}
         for key, name in DATASETS.items():

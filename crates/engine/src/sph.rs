@@ -131,18 +131,23 @@ pub struct ForceInputs<'a> {
     pub sound: &'a [f64],
 }
 
+impl ForceInputs<'_> {
+    /// P/ρ² of every particle, computed once per pass.
+    fn p_over_rho2(&self) -> Vec<f64> {
+        self.pressure.par_iter().zip(self.rho.par_iter()).map(|(&p, &r)| p / (r * r)).collect()
+    }
+
+    #[inline(always)]
+    fn side(&self, i: usize, p_rho2: &[f64]) -> PairSide {
+        PairSide { x: self.pos[i], v: self.vel[i], h: self.h[i], rho: self.rho[i], p_rho2: p_rho2[i], c: self.sound[i] }
+    }
+}
+
 /// Pressure + viscosity acceleration of every particle (eq. 6, first sum, gathered
 /// over the neighbour lists) and max_k |μ_jk| for the time step.
 pub fn forces(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, acc: &mut [Vec3], max_mu: &mut [f64]) {
-    let p_rho2: Vec<f64> = inp.pressure.par_iter().zip(inp.rho.par_iter()).map(|(&p, &r)| p / (r * r)).collect();
-    let side = |i: usize| PairSide {
-        x: inp.pos[i],
-        v: inp.vel[i],
-        h: inp.h[i],
-        rho: inp.rho[i],
-        p_rho2: p_rho2[i],
-        c: inp.sound[i],
-    };
+    let p_rho2 = inp.p_over_rho2();
+    let side = |i: usize| inp.side(i, &p_rho2);
     acc.par_iter_mut().zip(max_mu.par_iter_mut()).enumerate().for_each(|(j, (a, mmu))| {
         let sj = side(j);
         let mut ax = 0.0;
@@ -173,8 +178,8 @@ pub fn forces(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, acc: &m
 /// neighbours, and — unlike the vector force — does not vanish at the centre of an aggregate.
 /// Every term is ≤ 0 (dW/dr ≤ 0, P ≥ 0, Π ≥ 0).
 pub fn pressure_contact(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, out: &mut [f64]) {
-    let p_rho2: Vec<f64> = inp.pressure.par_iter().zip(inp.rho.par_iter()).map(|(&p, &r)| p / (r * r)).collect();
-    let side = |i: usize| PairSide { x: inp.pos[i], v: inp.vel[i], h: inp.h[i], rho: inp.rho[i], p_rho2: p_rho2[i], c: inp.sound[i] };
+    let p_rho2 = inp.p_over_rho2();
+    let side = |i: usize| inp.side(i, &p_rho2);
     out.par_iter_mut().enumerate().for_each(|(j, o)| {
         let sj = side(j);
         let mut sum = 0.0;

@@ -309,6 +309,25 @@ impl Simulation {
     }
 }
 
+type SnapshotInputs = (Particles, Params, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The numpy inputs of the snapshot-hydro functions, checked and converted once.
+#[allow(clippy::too_many_arguments)]
+fn snapshot_inputs(
+    positions: PyReadonlyArray2<f64>,
+    velocities: PyReadonlyArray2<f64>,
+    masses: PyReadonlyArray1<f64>,
+    h: PyReadonlyArray1<f64>,
+    density: PyReadonlyArray1<f64>,
+    pressure: PyReadonlyArray1<f64>,
+    sound_speed: PyReadonlyArray1<f64>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<SnapshotInputs> {
+    let p = particles(positions, velocities, masses, h, None)?;
+    let params = parse_params(params)?;
+    Ok((p, params, vec1(&density), vec1(&pressure), vec1(&sound_speed)))
+}
+
 /// Pressure + viscosity acceleration for a snapshot with given ρ, P and c (eq. 17 of
 /// the analysis), without advancing anything.
 #[pyfunction]
@@ -325,9 +344,7 @@ fn hydro_accelerations<'py>(
     sound_speed: PyReadonlyArray1<f64>,
     params: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let p = particles(positions, velocities, masses, h, None)?;
-    let params = parse_params(params)?;
-    let (rho, pr, c) = (vec1(&density), vec1(&pressure), vec1(&sound_speed));
+    let (p, params, rho, pr, c) = snapshot_inputs(positions, velocities, masses, h, density, pressure, sound_speed, params)?;
     let acc = py.detach(|| engine::hydro_accelerations(&p, &rho, &pr, &c, &params)).map_err(to_py)?;
     Ok(array3(py, &acc))
 }
@@ -347,9 +364,7 @@ fn snapshot_hydro<'py>(
     sound_speed: PyReadonlyArray1<f64>,
     params: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
-    let p = particles(positions, velocities, masses, h, None)?;
-    let params = parse_params(params)?;
-    let (rho, pr, c) = (vec1(&density), vec1(&pressure), vec1(&sound_speed));
+    let (p, params, rho, pr, c) = snapshot_inputs(positions, velocities, masses, h, density, pressure, sound_speed, params)?;
     let (acc, contact) = py.detach(|| engine::snapshot_hydro(&p, &rho, &pr, &c, &params)).map_err(to_py)?;
     Ok((array3(py, &acc), PyArray1::from_vec(py, contact)))
 }

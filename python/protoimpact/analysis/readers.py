@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .. import units
-from ..snapshot import SnapshotError, read_snapshot
+from ..snapshot import SnapshotError, open_particle_file, read_snapshot
 from .aggregates import AnalysisError
 from .core import AnalysisParams, ParticleSet, analyze
 
@@ -99,17 +99,9 @@ def _unit(attrs: Any, key: str, path: Path) -> float:
 
 
 def _load_swift(path: Path, *, impactor_ids, impactor_material, gamma, r_t, m_t, l_ini, kernel_gamma) -> ParticleSet:
-    import h5py
-
     names = {"positions": "Coordinates", "velocities": "Velocities", "masses": "Masses", "h": "SmoothingLengths",
              "density": "Densities", "pressure": "Pressures", "ids": "ParticleIDs"}
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise SnapshotError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
-        if "PartType0" not in f:
-            raise SnapshotError(f"{path}: no PartType0 group (not a particle snapshot)")
+    with open_particle_file(path) as f:
         part = f["PartType0"]
         missing = [n for n in names.values() if n not in part]
         if missing:

@@ -55,33 +55,32 @@ def _figure(panels: int, height: float = 2.4):
     return fig, axes[:, 0]
 
 
-def figure_mass(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
-    """Fig. 8: M_m, M_b, M_e (over M_i) against x."""
+def _figure_lines(x, series, states, keys, ylabel: str, norm: str, paper_boundaries: bool, ylim=None):
+    """One panel of curves against x with the phases shaded (Figs. 8 and 9)."""
     fig, axes = _figure(1, 3.4)
     ax = axes[0]
     _shade(ax, phase_spans(x, states), paper_boundaries)
-    for key, marker in (("M_m", "o"), ("M_b", "s"), ("M_e", "^")):
-        ax.plot(x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/M_i$")
-    ax.set_ylim(-0.05, 1.1)
+    for key, marker in zip(keys, ("o", "s", "^")):
+        ax.plot(x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/{norm}$")
+    if ylim:
+        ax.set_ylim(*ylim)
     ax.set_xlabel(r"$r_{\min}/(R_t + R_i)$")
-    ax.set_ylabel("fraction of $M_i$")
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=8, loc="center left")
     fig.tight_layout()
     return fig
+
+
+def figure_mass(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
+    """Fig. 8: M_m, M_b, M_e (over M_i) against x."""
+    return _figure_lines(x, series, states, ("M_m", "M_b", "M_e"), "fraction of $M_i$", "M_i", paper_boundaries,
+                         ylim=(-0.05, 1.1))
 
 
 def figure_angular_momentum(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
     """Fig. 9: L_m, L_b, L_e (over L_ini) against x."""
-    fig, axes = _figure(1, 3.4)
-    ax = axes[0]
-    _shade(ax, phase_spans(x, states), paper_boundaries)
-    for key, marker in (("L_m", "o"), ("L_b", "s"), ("L_e", "^")):
-        ax.plot(x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/L_{{ini}}$")
-    ax.set_xlabel(r"$r_{\min}/(R_t + R_i)$")
-    ax.set_ylabel(r"fraction of $L_{ini}$")
-    ax.legend(fontsize=8, loc="center left")
-    fig.tight_layout()
-    return fig
+    return _figure_lines(x, series, states, ("L_m", "L_b", "L_e"), r"fraction of $L_{ini}$", "L_{ini}",
+                         paper_boundaries)
 
 
 def figure_largest(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
