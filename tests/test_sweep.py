@@ -13,6 +13,7 @@ import pytest
 from protoimpact.config import ConfigError, RunConfig
 from protoimpact.cli import main
 from protoimpact.sweep import CatalogError, SweepSpec, parse_values, run_sweep
+from protoimpact.sweep.plan import coarse_first
 from protoimpact.sweep.runner import refinement_candidates
 
 BASE = dict(particles=1000, relax_time=4.0, check_time=0.5, t_end=3.0, snapshot_every=3.0)
@@ -51,6 +52,32 @@ def test_refinement_bisects_between_different_outcomes():
     assert refinement_candidates(rows, s) == []  # depth limit
     rows[1].update(depth=0, outcome="merging")
     assert refinement_candidates(rows, s) == []  # same outcome
+
+
+def test_coarse_first_covers_the_range_before_refining_it():
+    assert coarse_first(0) == [] and coarse_first(1) == [0] and coarse_first(2) == [0, 1]
+    assert coarse_first(9) == [0, 8, 4, 2, 6, 1, 3, 5, 7]
+    for n in range(40):
+        assert sorted(coarse_first(n)) == list(range(n))
+
+
+def test_catalogue_todo_order_interrupted_then_coarse_first(tmp_path):
+    from protoimpact.sweep.catalog import Catalog
+    from protoimpact.sweep.plan import expand_grid, run_folder_name
+
+    cat = Catalog(tmp_path / "catalog.sqlite")
+    xs = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+    for cfg in expand_grid(spec(x=xs, gamma=(4.0, 2.0))):
+        cat.add(cfg, run_folder_name(cfg))
+    rows = {(r["gamma"], r["x"]): r["id"] for r in cat.rows()}
+    cat.mark_running(rows[(4.0, 0.6)], "w")  # interrupted: reset to pending, goes first
+    cat.reset_stale()
+    order = [(r["gamma"], r["x"]) for r in cat.todo()]
+    assert order[0] == (4.0, 0.6)
+    # then both groups' ends, then both middles, …
+    assert order[1:7] == [(2.0, 0.1), (4.0, 0.1), (2.0, 0.9), (4.0, 0.9), (2.0, 0.5), (4.0, 0.5)]
+    assert len(order) == 18
+    cat.close()
 
 
 @pytest.fixture(scope="module")

@@ -18,6 +18,7 @@ from typing import Any, Iterator
 
 from .. import __version__
 from ..config import RunConfig, from_dict
+from .plan import coarse_first
 
 __all__ = ["Catalog", "CatalogError", "RESULT_COLUMNS"]
 
@@ -100,8 +101,20 @@ class Catalog:
         return self.db.execute("UPDATE runs SET status = 'pending', worker = NULL WHERE status = 'running'").rowcount
 
     def todo(self) -> list[sqlite3.Row]:
-        return list(self.db.execute("SELECT * FROM runs WHERE status IN ('pending', 'failed') ORDER BY gamma, vinf, "
-                                    "mass_ratio, x"))
+        """Runs still to do: interrupted ones first (they have a checkpoint to go on from), then
+        refinement level by level, each level in coarse-first order of x within its group of
+        (γ, v∞, M_i/M_t) — see :func:`coarse_first`."""
+        rows = list(self.db.execute("SELECT * FROM runs ORDER BY gamma, vinf, mass_ratio, x"))
+        rank: dict[str, int] = {}
+        groups: dict[tuple, list[sqlite3.Row]] = {}
+        for r in rows:
+            groups.setdefault((r["gamma"], r["vinf"], r["mass_ratio"], r["depth"]), []).append(r)
+        for members in groups.values():
+            for position, index in enumerate(coarse_first(len(members))):
+                rank[members[index]["id"]] = position
+        pending = [r for r in rows if r["status"] in ("pending", "failed")]
+        return sorted(pending, key=lambda r: (r["attempts"] == 0, r["depth"], rank[r["id"]],
+                                              r["gamma"], r["vinf"], r["mass_ratio"], r["x"]))
 
     def mark_running(self, run_id: str, worker: str) -> None:
         self.db.execute("UPDATE runs SET status = 'running', worker = ?, started = ?, attempts = attempts + 1, "

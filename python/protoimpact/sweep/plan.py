@@ -10,7 +10,7 @@ from typing import Any
 
 from ..config import ConfigError, RunConfig, from_dict
 
-__all__ = ["SweepSpec", "expand_grid", "parse_values", "run_folder_name", "PAPER_X", "GRID_KEYS", "PRESETS"]
+__all__ = ["SweepSpec", "coarse_first", "expand_grid", "parse_values", "run_folder_name", "PAPER_X", "GRID_KEYS", "PRESETS"]
 
 #: the paper's r_min values: 0.1 … 2.0 in steps of 0.1, plus 0.05 and 2.5 (SPEC §3)
 PAPER_X = (0.05,) + tuple(round(0.1 * k, 10) for k in range(1, 21)) + (2.5,)
@@ -51,6 +51,26 @@ def parse_values(text: str, name: str) -> tuple[float, ...]:
     if not all(math.isfinite(v) for v in values):
         raise ConfigError(f"{name}: values must be finite")
     return tuple(sorted(set(values)))
+
+
+def coarse_first(n: int) -> list[int]:
+    """The indices 0 … n−1 of a sorted grid in the order that covers its range soonest: both
+    ends, then the middle, then the middles of the halves, and so on (breadth-first bisection).
+    A sweep that stops part-way (a session ends, a cluster allocation runs out) then leaves a
+    coarse map of the whole range rather than a fine map of one end."""
+    if n <= 0:
+        return []
+    order = [0] if n == 1 else [0, n - 1]
+    intervals = [(0, n - 1)]
+    while intervals:
+        nxt = []
+        for a, b in intervals:
+            if b - a > 1:
+                m = (a + b) // 2
+                order.append(m)
+                nxt += [(a, m), (m, b)]
+        intervals = nxt
+    return order
 
 
 @dataclass(frozen=True)
