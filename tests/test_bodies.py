@@ -116,3 +116,79 @@ def test_bad_body_requests_are_refused():
         BodyRequest(n=100, polytrope=TARGET, engine={"dt_max": 1.0})
     with pytest.raises(ValueError, match="damping_time"):
         RelaxSettings(damping_time=0)
+
+
+def _interrupt_after(monkeypatch, calls: int, stage_sim_time: float = 0.0, error=KeyboardInterrupt):
+    """Makes the next relaxation raise KeyboardInterrupt (as Ctrl-C would) in its step callback
+    after ``calls`` steps taken beyond ``stage_sim_time``."""
+    original = bodies.Simulation.advance_to
+    seen = {"n": 0}
+
+    def advance_to(self, t_end, callback=None, every=1):
+        def cb(sim):
+            if sim.time > stage_sim_time:
+                seen["n"] += 1
+                if seen["n"] == calls:
+                    raise error
+            return callback(sim) if callback else True
+        return original(self, t_end, cb, every)
+
+    monkeypatch.setattr(bodies.Simulation, "advance_to", advance_to)
+
+
+@pytest.mark.parametrize("stage", ["damped", "check"])
+def test_interrupted_relaxation_resumes_bit_for_bit(tmp_path, monkeypatch, stage):
+    monkeypatch.setenv("PROTOIMPACT_CACHE", str(tmp_path / "plain"))
+    req = BodyRequest(n=300, polytrope=Polytrope.from_mass(0.06, k=TARGET.k), seed=3,
+                      relax=RelaxSettings(relax_time=2.0, check_time=1.0))
+    plain = get_body(req)
+    t_dyn = plain.report["t_dyn"]
+
+    cache = tmp_path / "interrupted"
+    monkeypatch.setenv("PROTOIMPACT_CACHE", str(cache))
+    partial = cache / f".body-{req.digest()}.partial.h5"
+    with monkeypatch.context() as m:
+        _interrupt_after(m, calls=15, stage_sim_time=0.0 if stage == "damped" else 2.0 * t_dyn)
+        with pytest.raises(KeyboardInterrupt):
+            get_body(req)
+    assert partial.exists() and not (cache / f"body-{req.digest()}.h5").exists()
+    import h5py
+    with h5py.File(partial) as f:
+        assert f.attrs["stage"] == stage
+    messages = []
+    resumed = get_body(req, progress=messages.append)
+    assert any(m.startswith("resuming the") for m in messages)
+    assert not partial.exists()  # finished: the cache entry replaces it
+    np.testing.assert_array_equal(resumed.positions, plain.positions)
+    np.testing.assert_array_equal(resumed.h, plain.h)
+    np.testing.assert_array_equal(resumed.density, plain.density)
+    for key in ("relax_steps", "check_steps", "ekin_over_egrav_check_max", "central_density_change_check",
+                "drift_rms_over_spacing_check", "profile_max_error"):
+        assert resumed.report[key] == plain.report[key], key
+
+
+def test_unusable_partial_relaxation_is_ignored(tmp_path, monkeypatch):
+    monkeypatch.setenv("PROTOIMPACT_CACHE", str(tmp_path))
+    req = BodyRequest(n=100, polytrope=Polytrope.from_mass(0.06, k=TARGET.k),
+                      relax=RelaxSettings(relax_time=1.0, check_time=0.5))
+    partial = tmp_path / f".body-{req.digest()}.partial.h5"
+    partial.write_bytes(b"\x89HDF garbage")
+    messages = []
+    body = get_body(req, progress=messages.append)
+    assert body.n == 100 and any("ignoring the unusable partial relaxation" in m for m in messages)
+    assert not partial.exists()
+
+
+def test_crashed_relaxation_goes_on_from_its_last_periodic_save(tmp_path, monkeypatch):
+    req = BodyRequest(n=300, polytrope=Polytrope.from_mass(0.06, k=TARGET.k), seed=4,
+                      relax=RelaxSettings(relax_time=2.0, check_time=0.5))
+    plain = bodies.relax(req)
+    partial = tmp_path / "partial.h5"
+    with monkeypatch.context() as m:  # a crash (not Ctrl-C): only the periodic saves survive
+        _interrupt_after(m, calls=40, error=MemoryError)
+        with pytest.raises(MemoryError):
+            bodies.relax(req, partial=partial, save_every=0.0)
+    assert partial.exists()
+    resumed = bodies.relax(req, partial=partial)
+    np.testing.assert_array_equal(resumed.positions, plain.positions)
+    np.testing.assert_array_equal(resumed.density, plain.density)

@@ -18,7 +18,8 @@ in radial bins of equal particle number inside ``0.8 R``.
 
 Cache — relaxed bodies are stored as HDF5 files named by a hash of everything that changes
 them (N, mass, γ, K, G, SPH settings, relaxation settings, seed, code version), in
-``$PROTOIMPACT_CACHE`` or ``~/.cache/protoimpact/bodies``; written atomically.
+``$PROTOIMPACT_CACHE`` or ``~/.cache/protoimpact/bodies``; written atomically.  A relaxation
+saves its state there every two minutes and on Ctrl-C and resumes from it, bit for bit.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import numpy as np
 
 from . import __version__
 from .engine import Simulation
+from .state_file import read_state, state_problem, write_state
 from .polytrope import Polytrope
 
 __all__ = [
@@ -219,8 +221,87 @@ def _central_density(positions: np.ndarray, density: np.ndarray, fraction: float
     return float(density[np.argsort(r, kind="stable")[:count]].mean())
 
 
-def relax(request: BodyRequest, progress: Callable[[str], None] | None = None) -> RelaxedBody:
-    """Places and relaxes a body (see the module docstring); no cache involved."""
+class _Saver:
+    """Writes an interrupted relaxation's state to ``path`` every ``every`` wall-clock seconds
+    and on Ctrl-C, so that a long relaxation (an hour for a 200,000-particle body on two
+    cores) is never lost; :func:`_read_partial` gives it back."""
+
+    def __init__(self, path: Path | None, request: BodyRequest, every: float, progress, t_dyn: float,
+                 elapsed: float) -> None:
+        self.path, self.request, self.every, self.progress, self.t_dyn = path, request, every, progress, t_dyn
+        self.started = time.perf_counter() - elapsed  # wall time counts across resumes
+        self.last = time.monotonic()
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def maybe(self, stage: str, sim: Simulation, extra: dict[str, Any]) -> None:
+        if self.path is not None and time.monotonic() - self.last >= self.every:
+            self.save(stage, sim, extra)
+            if self.progress:
+                self.progress(f"  relaxation ({stage}) at {sim.time / self.t_dyn:.2f} t_dyn, "
+                              f"{self.elapsed() / 60:.1f} min, state saved")
+
+    def save(self, stage: str, sim: Simulation, extra: dict[str, Any]) -> None:
+        if self.path is None:
+            return
+        import h5py
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        try:
+            with h5py.File(tmp, "w") as f:
+                f.attrs["key"] = _key_text(self.request)
+                f.attrs["stage"] = stage
+                f.attrs["elapsed_s"] = self.elapsed()
+                write_state(f.create_group("state"), sim.checkpoint())
+                for name, value in extra.items():
+                    if isinstance(value, np.ndarray):
+                        f[name] = value
+                    else:
+                        f.attrs[name] = value
+            os.replace(tmp, self.path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        self.last = time.monotonic()
+
+
+def _read_partial(path: Path | None, request: BodyRequest, progress) -> dict[str, Any] | None:
+    """The saved state of an interrupted relaxation of ``request``, or None (absent, foreign or
+    unreadable — then relaxation starts over, it never trusts a damaged file)."""
+    if path is None or not path.exists():
+        return None
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs["key"] != _key_text(request):
+                raise ValueError("it belongs to another body request")
+            saved = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+            saved["state"] = read_state(f["state"])
+            for name in f:
+                if name != "state":
+                    saved[name] = f[name][()]
+        if saved["stage"] not in ("damped", "check"):
+            raise ValueError(f"unknown stage {saved['stage']!r}")
+        problem = state_problem(saved["state"], int(request.n))
+        if problem:
+            raise ValueError(problem)
+    except Exception as exc:
+        if progress:
+            progress(f"ignoring the unusable partial relaxation {path}: {exc}")
+        return None
+    return saved
+
+
+def relax(request: BodyRequest, progress: Callable[[str], None] | None = None, *,
+          partial: Path | None = None, save_every: float = 120.0) -> RelaxedBody:
+    """Places and relaxes a body (see the module docstring); no cache involved.
+
+    With ``partial`` (a file path) the state is saved there every ``save_every`` wall-clock
+    seconds and on Ctrl-C, and a relaxation interrupted earlier goes on from it; the result is
+    bit for bit that of an uninterrupted relaxation (same thread count)."""
     body = request.polytrope
     n = int(request.n)
     m0 = body.mass / n
@@ -228,29 +309,61 @@ def relax(request: BodyRequest, progress: Callable[[str], None] | None = None) -
     engine["G"] = body.g
     t_dyn = math.sqrt(body.radius**3 / (body.g * body.mass))
     settings = request.relax
-    pos = place_particles(body, n, request.seed)
-    h = initial_smoothing_length(body, pos, m0, float(engine.get("n_sph", 32)), str(engine.get("count", "h")))
-    started = time.perf_counter()
-    sim = Simulation(pos, np.zeros_like(pos), np.full(n, m0), h, gamma=body.gamma, K=body.k,
-                     damping_time=settings.damping_time * t_dyn, **engine)
-    rho_start = _central_density(pos, sim.density)
-    if progress:
-        progress(f"relaxing a {n}-particle body of {body.mass:g} M⊕ for {settings.relax_time:g} t_dyn")
-    sim.advance_to(settings.relax_time * t_dyn)
-    relax_steps = sim.steps
+    damped_params = dict(engine, damping_time=settings.damping_time * t_dyn)
+    saved = _read_partial(partial, request, progress)
+    saver = _Saver(partial, request, save_every, progress, t_dyn, float(saved["elapsed_s"]) if saved else 0.0)
 
-    # undamped check: a static body stays static
-    free = Simulation.restore(_at_rest(sim.checkpoint()), gamma=body.gamma, K=body.k, **engine)
-    pos0 = free.positions.copy()
-    rho0 = _central_density(pos0, sim.density)
-    e_grav0 = abs(sim.diagnostics()["gravitational"])  # (a restored state has no potential yet)
-    worst = {"ekin_ratio": 0.0}
+    def keep_going(stage: str, sim: Simulation, extra: dict[str, Any]):
+        return lambda s: saver.maybe(stage, s, extra) or True
 
-    def watch(s: Simulation) -> bool:
-        worst["ekin_ratio"] = max(worst["ekin_ratio"], s.diagnostics()["kinetic"] / e_grav0)
-        return True
+    current: tuple | None = None  # (stage, simulation, extra data) being advanced
+    try:
+        if saved is None or saved["stage"] == "damped":
+            if saved is None:
+                pos = place_particles(body, n, request.seed)
+                h = initial_smoothing_length(body, pos, m0, float(engine.get("n_sph", 32)),
+                                             str(engine.get("count", "h")))
+                sim = Simulation(pos, np.zeros_like(pos), np.full(n, m0), h, gamma=body.gamma, K=body.k,
+                                 **damped_params)
+                rho_start = _central_density(pos, sim.density)
+                if progress:
+                    progress(f"relaxing a {n}-particle body of {body.mass:g} M⊕ for {settings.relax_time:g} t_dyn")
+            else:
+                sim = Simulation.restore(saved["state"], gamma=body.gamma, K=body.k, **damped_params)
+                rho_start = float(saved["central_density_placed"])
+                if progress:
+                    progress(f"resuming the relaxation of a {n}-particle body at {sim.time / t_dyn:.2f} t_dyn")
+            extra = {"central_density_placed": rho_start}
+            current = ("damped", sim, extra)
+            sim.advance_to(settings.relax_time * t_dyn, keep_going(*current), every=1)
+            relax_steps = sim.steps
+            # the undamped check starts from the relaxed body at rest: a static body stays static
+            free = Simulation.restore(_at_rest(sim.checkpoint()), gamma=body.gamma, K=body.k, **engine)
+            check = {"central_density_placed": rho_start, "relax_steps": relax_steps,
+                     "e_grav0": abs(sim.diagnostics()["gravitational"]),  # (a restored state has no potential)
+                     "ekin_ratio": 0.0, "relaxed_positions": free.positions.copy(), "relaxed_h": sim.h.copy(),
+                     "relaxed_density": sim.density.copy(),
+                     "t_end": free.time + settings.check_time * t_dyn}
+        else:
+            free = Simulation.restore(saved["state"], gamma=body.gamma, K=body.k, **engine)
+            check = {k: saved[k] for k in ("central_density_placed", "relax_steps", "e_grav0", "ekin_ratio",
+                                           "relaxed_positions", "relaxed_h", "relaxed_density", "t_end")}
+            if progress:
+                progress(f"resuming the check of a relaxed {n}-particle body at {free.time / t_dyn:.2f} t_dyn")
 
-    free.advance_to(free.time + settings.check_time * t_dyn, watch, every=1)
+        def watch(s: Simulation) -> bool:
+            check["ekin_ratio"] = max(float(check["ekin_ratio"]), s.diagnostics()["kinetic"] / check["e_grav0"])
+            saver.maybe("check", s, check)
+            return True
+
+        current = ("check", free, check)
+        free.advance_to(float(check["t_end"]), watch, every=1)
+    except KeyboardInterrupt:
+        if current is not None:
+            saver.save(*current)
+        raise
+    pos0 = check["relaxed_positions"]
+    rho0 = _central_density(pos0, check["relaxed_density"])
     pos1 = free.positions
     rho1 = _central_density(pos1, free.density)
     spacing = (m0 / body.mean_density) ** (1.0 / 3.0)
@@ -263,21 +376,22 @@ def relax(request: BodyRequest, progress: Callable[[str], None] | None = None) -
         "model_radius": body.radius, "t_dyn": t_dyn,
         "radius_99": float(np.quantile(np.linalg.norm(pos_r, axis=1), 0.99)),
         "outer_radius": float(np.linalg.norm(pos_r, axis=1).max()),
-        "relax_steps": relax_steps, "check_steps": free.steps - relax_steps,
+        "relax_steps": int(check["relax_steps"]), "check_steps": free.steps - int(check["relax_steps"]),
         "central_density_model": body.central_density,
-        "central_density_placed": rho_start,
+        "central_density_placed": float(check["central_density_placed"]),
         "central_density_relaxed": rho0,
         "central_density_change_check": rho1 / rho0 - 1.0,
-        "ekin_over_egrav_check_max": worst["ekin_ratio"],
+        "ekin_over_egrav_check_max": float(check["ekin_ratio"]),
         "drift_rms_over_spacing_check": float(np.sqrt(np.mean(drift**2)) / spacing),
-        "wall_time_s": time.perf_counter() - started,
+        "wall_time_s": saver.elapsed(),
         "seed": int(request.seed),
     }
-    report.update(density_profile_error(body, pos_r, sim.density, settings.profile_inner))
+    report.update(density_profile_error(body, pos_r, check["relaxed_density"], settings.profile_inner))
     if progress:
         progress(f"relaxed in {report['wall_time_s']:.1f} s: profile error {report['profile_max_error']:.3g}, "
                  f"E_kin/|E_grav| {report['ekin_over_egrav_check_max']:.2g}")
-    return RelaxedBody(positions=pos_r, h=sim.h.copy(), density=sim.density.copy(), particle_mass=m0, report=report)
+    return RelaxedBody(positions=pos_r, h=check["relaxed_h"], density=check["relaxed_density"], particle_mass=m0,
+                       report=report)
 
 
 def _at_rest(state: dict[str, Any]) -> dict[str, Any]:
@@ -306,6 +420,10 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {obj!r}")
 
 
+def _key_text(request: BodyRequest) -> str:
+    return json.dumps(request.key(), sort_keys=True, default=_json_default)
+
+
 def _write_body(path: Path, request: BodyRequest, body: RelaxedBody) -> None:
     import h5py
 
@@ -313,7 +431,7 @@ def _write_body(path: Path, request: BodyRequest, body: RelaxedBody) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with h5py.File(tmp, "w") as f:
-            f.attrs["key"] = json.dumps(request.key(), sort_keys=True, default=_json_default)
+            f.attrs["key"] = _key_text(request)
             f.attrs["report"] = json.dumps(body.report, default=_json_default)
             f.attrs["particle_mass"] = body.particle_mass
             f["positions"] = body.positions
@@ -329,8 +447,7 @@ def _read_body(path: Path, request: BodyRequest) -> RelaxedBody:
     import h5py
 
     with h5py.File(path, "r") as f:
-        key = json.loads(f.attrs["key"])
-        if key != json.loads(json.dumps(request.key(), sort_keys=True, default=_json_default)):
+        if json.loads(f.attrs["key"]) != json.loads(_key_text(request)):
             raise ValueError("cache key mismatch")
         body = RelaxedBody(positions=f["positions"][()], h=f["h"][()], density=f["density"][()],
                            particle_mass=float(f.attrs["particle_mass"]), report=json.loads(f.attrs["report"]))
@@ -342,7 +459,9 @@ def _read_body(path: Path, request: BodyRequest) -> RelaxedBody:
 def get_body(request: BodyRequest, *, cache: bool = True, progress: Callable[[str], None] | None = None) -> RelaxedBody:
     """The relaxed body for ``request``: from the cache when there, else relaxed and stored.
 
-    An unreadable or mismatched cache file is reported through ``progress`` and replaced.
+    An unreadable or mismatched cache file is reported through ``progress`` and replaced.  A
+    relaxation in progress keeps its state beside the cache entry (``.body-….partial.h5``), so
+    one interrupted by a crash, a Ctrl-C or the end of a batch allocation goes on where it was.
     """
     path = cache_dir() / f"body-{request.digest()}.h5"
     if cache and path.exists():
@@ -353,8 +472,10 @@ def get_body(request: BodyRequest, *, cache: bool = True, progress: Callable[[st
         except Exception as exc:  # a corrupt cache entry is recomputed, never trusted
             if progress:
                 progress(f"ignoring unreadable cached body {path}: {exc}")
-    body = relax(request, progress)
+    partial = path.with_name(f".body-{request.digest()}.partial.h5") if cache else None
+    body = relax(request, progress, partial=partial)
     if cache:
         _write_body(path, request, body)
         body.report["cache"] = str(path)
+        partial.unlink(missing_ok=True)
     return body

@@ -43,6 +43,7 @@ from .encounter import Encounter, encounter_from_polytropes
 from .engine import Simulation, num_threads
 from .polytrope import Polytrope
 from .snapshot import Snapshot, atomic_path, write_snapshot
+from .state_file import read_state, state_problem, write_state
 
 __all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "snapshot_times",
            "build_initial_conditions", "HISTORY_COLUMNS"]
@@ -210,9 +211,6 @@ def prepare_run_folder(path: str | os.PathLike) -> RunFolder:
 # ----------------------------------------------------------------------------------------
 # checkpoints
 # ----------------------------------------------------------------------------------------
-_STATE_ARRAYS = ("positions", "velocities", "masses", "h", "tags", "acc_hydro", "acc_grav", "n_sph")
-
-
 def write_checkpoint(folder: RunFolder, sim: Simulation, *, next_snapshot: int, history: list[tuple],
                      wall_time: float, config: RunConfig) -> None:
     import h5py
@@ -221,12 +219,7 @@ def write_checkpoint(folder: RunFolder, sim: Simulation, *, next_snapshot: int, 
     tmp = atomic_path(folder.checkpoint)
     try:
         with h5py.File(tmp, "w") as f:
-            g = f.create_group("state")
-            for key in _STATE_ARRAYS:
-                g[key] = state[key]
-            g.attrs["time"] = state["time"]
-            g.attrs["dt"] = state["dt"]
-            g.attrs["steps"] = state["steps"]
+            write_state(f.create_group("state"), state)
             f["history"] = np.array(history, dtype=float).reshape(-1, len(HISTORY_COLUMNS))
             f.attrs["history_columns"] = ",".join(HISTORY_COLUMNS)
             f.attrs["next_snapshot"] = next_snapshot
@@ -247,9 +240,7 @@ def read_checkpoint(folder: RunFolder, config: RunConfig) -> dict[str, Any]:
     path = folder.checkpoint
     try:
         with h5py.File(path, "r") as f:
-            g = f["state"]
-            state = {key: g[key][()] for key in _STATE_ARRAYS}
-            state.update(time=float(g.attrs["time"]), dt=float(g.attrs["dt"]), steps=int(g.attrs["steps"]))
+            state = read_state(f["state"])
             out = {
                 "state": state,
                 "history": [tuple(row) for row in f["history"][()]],
@@ -262,12 +253,9 @@ def read_checkpoint(folder: RunFolder, config: RunConfig) -> dict[str, Any]:
         raise RunError(f"corrupt checkpoint {path}: {exc}") from None
     if out["config_digest"] != config.digest():
         raise RunError(f"checkpoint {path} was written for a different configuration than {folder.config}")
-    n = config.particles
-    for key in _STATE_ARRAYS:
-        arr = state[key]
-        if len(arr) != n or (arr.dtype.kind == "f" and not np.all(np.isfinite(arr))):
-            raise RunError(f"corrupt checkpoint {path}: state/{key} has {len(arr)} rows or non-finite values "
-                           f"(expected {n} finite rows)")
+    problem = state_problem(state, config.particles)
+    if problem:
+        raise RunError(f"corrupt checkpoint {path}: {problem}")
     return out
 
 
