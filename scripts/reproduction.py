@@ -2,17 +2,19 @@
 
 Two stages, one command:
 
-    python scripts/reproduction.py [--cases DIR] [--sweep DIR] [--resolution DIR ...]
+    python scripts/reproduction.py [--sweep DIR] [--literal DIR] [--resolution DIR ...]
 
-The sweeps it reads (run them first; each resumes if interrupted):
+The sweeps it reads (run them first; each resumes if interrupted, and a partial sweep is
+reported as far as it got):
 
-    protoimpact sweep --x 0.05,0.6,0.7,1.35,1.75,2.5 --particles 21200 --out sweeps/paper-cases
-    protoimpact sweep --preset paper --out sweeps/paper-x
+    protoimpact sweep --preset paper --out sweeps/paper-x        # Table 2 cases + the x grid
+    protoimpact sweep --x 0.05,0.6,0.7,1.35,1.75,2.5 --count h --out sweeps/paper-cases
+                                                                 # the same cases, eq. 5 "within h"
     protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N   (N = 2120, 21200, 212000)
 
 1. collect: from the sweep folders that exist, the small result files are written to
-   docs/reproduction/ (JSON, CSV,
-   figures) — these are committed, snapshots are not;
+   docs/reproduction/ (JSON, CSV, figures) — these are committed, snapshots are not; every
+   snapshot of the Table 2 runs is analysed, so that the time of analysis can be discussed;
 2. render: docs/reproduction.md is written from the committed files alone, with
    docs/reproduction/notes.md (our findings on each difference) included.
 """
@@ -26,6 +28,7 @@ import shutil
 import sqlite3
 from pathlib import Path
 
+from protoimpact import units
 from protoimpact.paper import PHASE_BOUNDARIES, TABLE_2, TABLE_3
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,21 +43,39 @@ def _done_runs(sweep: Path) -> list[dict]:
     return rows
 
 
-def collect_cases(sweep: Path) -> None:
+def _case_record(analysis: dict) -> dict:
+    return {
+        "central": {k: analysis["central"][k] for k in ("n", "n_t", "n_i")},
+        "aggregates": [{k: a[k] for k in ("index", "n", "n_t", "n_i", "a", "e", "class")}
+                       for a in analysis["aggregates"][:12]],
+        "n_aggregates": len(analysis["aggregates"]), "isolated": analysis["isolated"],
+        "redistribution": {k: analysis["redistribution"][k] for k in ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b",
+                                                                        "L_e")},
+        "outcome": analysis["outcome"], "time_tP": analysis["time"] / units.T_P,
+    }
+
+
+def collect_cases(sweep: Path, name: str, time_series: bool) -> None:
+    """The Table 2 cases of a sweep → docs/reproduction/<name>.json; with ``time_series`` every
+    snapshot is analysed too (the state of each case at 0, 1, …, 14.3 t_P)."""
+    from protoimpact.analysis import analyze_file
+
     cases = {}
     for row in _done_runs(sweep):
-        analysis = json.loads((sweep / "runs" / row["folder"] / "analysis.json").read_text())
-        cases[f"{row['x']:.2f}"] = {
-            "x": row["x"], "particles": row["particles"], "count": json.loads(row["config"])["count"],
-            "central": {k: analysis["central"][k] for k in ("n", "n_t", "n_i")},
-            "aggregates": [{k: a[k] for k in ("index", "n", "n_t", "n_i", "a", "e", "class")}
-                           for a in analysis["aggregates"][:12]],
-            "n_aggregates": len(analysis["aggregates"]), "isolated": analysis["isolated"],
-            "redistribution": {k: analysis["redistribution"][k] for k in ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e")},
-            "outcome": analysis["outcome"], "time_tP": analysis["time"] / 6.283185307179586,
-            "wall_time_s": row["wall_time_s"], "steps": row["steps"],
-        }
-    (OUT / "table2.json").write_text(json.dumps(cases, indent=1) + "\n")
+        if not any(abs(row["x"] - x) < 1e-9 for x in TABLE_2) or row["particles"] != 21_200:
+            continue
+        run = sweep / "runs" / row["folder"]
+        case = _case_record(json.loads((run / "analysis.json").read_text()))
+        case.update(x=row["x"], particles=row["particles"], count=json.loads(row["config"])["count"],
+                    wall_time_s=row["wall_time_s"], steps=row["steps"])
+        if time_series:
+            case["series"] = []
+            for snap in sorted((run / "snapshots").glob("snapshot_*.hdf5")):
+                rec = _case_record(analyze_file(snap))
+                rec["aggregates"] = rec["aggregates"][:3]
+                case["series"].append(rec)
+        cases[f"{row['x']:.2f}"] = case
+    (OUT / f"{name}.json").write_text(json.dumps(cases, indent=1) + "\n")
 
 
 def collect_sweep(sweep: Path) -> None:
@@ -84,47 +105,76 @@ def _fmt(v, spec=".3g"):
     return "—" if v is None else (format(v, spec) if isinstance(v, float) else str(v))
 
 
+def _load(name: str) -> dict:
+    path = OUT / name
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def _table2_rows(central, rows, case) -> list[str]:
+    cn, cnt, cni = central
+    lines = ["| index | paper n | n_t | n_i | a | e | class | ours n | n_t | n_i | a | e | class |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    oc = case["central"] if case else None
+    lines.append(f"| C | {cn} | {cnt} | {cni} | | | | {_fmt(oc and oc['n'])} | {_fmt(oc and oc['n_t'])} | "
+                 f"{_fmt(oc and oc['n_i'])} | | | |")
+    aggs = case["aggregates"] if case else []
+    for k in range(max(len(rows), min(len(aggs), 6))):
+        p = rows[k] if k < len(rows) else None
+        o = aggs[k] if k < len(aggs) else None
+        pc = (f"{p[1]} | {p[2]} | {p[3]} | {p[4]:g} | {p[5]:g} | {p[6]}" if p else "| | | | |")
+        oc2 = (f"{o['n']} | {o['n_t']} | {o['n_i']} | {_fmt(o['a'])} | {_fmt(o['e'], '.3f')} | {o['class']}"
+               if o else "| | | | |")
+        lines.append(f"| {k + 1} | {pc} | {oc2} |")
+    return lines
+
+
+def _case_summary(case: dict, aggregates: int = 0) -> str:
+    r, c = case["redistribution"], case["central"]
+    text = (f"central body {c['n']} = {c['n_t']} + {c['n_i']}; {case['n_aggregates']} aggregates")
+    if aggregates and case["aggregates"]:
+        text += " (" + ", ".join(f"{a['n']} {a['class']}" for a in case["aggregates"][:aggregates]) + ")"
+    text += (f", {case['isolated']['n']} isolated particles; M_m = {r['M_m']:.3f}, M_b = {r['M_b']:.3f}, "
+             f"M_e = {r['M_e']:.3f}, isolated {r['M_iso']:.3f} of M_i; outcome **{case['outcome']}**")
+    if case.get("steps"):
+        text += f"; {case['steps']} steps, {case['wall_time_s'] / 60:.1f} min"
+    return text + "."
+
+
 def render() -> str:
     lines = ["# Reproduction of Nouda, Emori & Nakazawa (2009)", "",
              "Generated by `python scripts/reproduction.py` from the files in `docs/reproduction/`; "
              "do not edit by hand (the commentary lives in `docs/reproduction/notes.md`).", ""]
-    t2 = OUT / "table2.json"
-    lines += ["## Table 2 — the six cases (21,200 particles, γ = 4, M_i/M_t = 0.06, v∞ = 0, t = 14.3 t_P)", ""]
-    ours = json.loads(t2.read_text()) if t2.exists() else {}
+    ours = _load("table2.json")
+    literal = _load("table2-count-h.json")
+    lines += ["## Table 2 — the six cases (21,200 particles, γ = 4, M_i/M_t = 0.06, v∞ = 0, t = 14.3 t_P)", "",
+              "Ours: default settings (N_SPH = 32 counted within 2h).  Below each table, the same case with "
+              "eq. 5's n_SPH counted within h (the paper's words), and the state at every snapshot.", ""]
     for x, ((cn, cnt, cni), rows) in TABLE_2.items():
         key = f"{x:.2f}"
-        lines.append(f"### x = {x:g}")
-        lines.append("")
-        lines.append("| index | paper n | n_t | n_i | a | e | class | ours n | n_t | n_i | a | e | class |")
-        lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         case = ours.get(key)
-        oc = case["central"] if case else None
-        lines.append(f"| C | {cn} | {cnt} | {cni} | | | | {_fmt(oc and oc['n'])} | {_fmt(oc and oc['n_t'])} | "
-                     f"{_fmt(oc and oc['n_i'])} | | | |")
-        aggs = case["aggregates"] if case else []
-        for k in range(max(len(rows), min(len(aggs), 6))):
-            p = rows[k] if k < len(rows) else None
-            o = aggs[k] if k < len(aggs) else None
-            pc = (f"{p[1]} | {p[2]} | {p[3]} | {p[4]:g} | {p[5]:g} | {p[6]}" if p else "| | | | |")
-            oc2 = (f"{o['n']} | {o['n_t']} | {o['n_i']} | {_fmt(o['a'])} | {_fmt(o['e'], '.3f')} | {o['class']}"
-                   if o else "| | | | |")
-            lines.append(f"| {k + 1} | {pc} | {oc2} |")
-        if case:
-            r = case["redistribution"]
-            lines.append("")
-            lines.append(f"Ours: {case['n_aggregates']} aggregates, {case['isolated']['n']} isolated particles; "
-                         f"M_m = {r['M_m']:.3f}, M_b = {r['M_b']:.3f}, M_e = {r['M_e']:.3f}, isolated "
-                         f"{r['M_iso']:.3f} of M_i; outcome **{case['outcome']}**; {case['steps']} steps, "
-                         f"{case['wall_time_s'] / 60:.1f} min.")
-        else:
-            lines.append("")
-            lines.append("Ours: not run yet.")
+        lines += [f"### x = {x:g}", ""]
+        lines += _table2_rows((cn, cnt, cni), rows, case)
+        lines.append("")
+        lines.append("Ours: " + (_case_summary(case) if case else "not run yet."))
+        if key in literal:
+            lines += ["", "Counted within h: " + _case_summary(literal[key], aggregates=6)]
+        if case and case.get("series"):
+            lines += ["", "<details><summary>state at every snapshot (ours)</summary>", "",
+                      "| t [t_P] | central n | n_t | n_i | aggregates | largest three: n (n_i) a e class | isolated |",
+                      "|---|---|---|---|---|---|---|"]
+            for rec in case["series"]:
+                c = rec["central"]
+                big = "; ".join(f"{a['n']} ({a['n_i']}) {_fmt(a['a'])} {_fmt(a['e'], '.3f')} {a['class']}"
+                                for a in rec["aggregates"])
+                lines.append(f"| {rec['time_tP']:.1f} | {c['n']} | {c['n_t']} | {c['n_i']} | {rec['n_aggregates']} | "
+                             f"{big} | {rec['isolated']['n']} |")
+            lines += ["", "</details>"]
         lines.append("")
     res = OUT / "sweep-results.json"
     lines += ["## Figs. 8–10 and Table 3 — the sweep over x", ""]
-    if res.exists():
-        data = json.loads(res.read_text())
-        grp = next(g for g in data["groups"] if (g["mass_ratio"], g["vinf"], g["gamma"]) == (0.06, 0.0, 4.0))
+    data = json.loads(res.read_text()) if res.exists() else {"groups": []}
+    grp = next((g for g in data["groups"] if (g["mass_ratio"], g["vinf"], g["gamma"]) == (0.06, 0.0, 4.0)), None)
+    if grp:
         for name in sorted((OUT / "figures").glob("*.png")):
             lines.append(f"![{name.stem}](reproduction/figures/{name.name})")
         lines += ["", "Phase boundaries (ours, ± half the final gap) against the paper's "
@@ -156,16 +206,22 @@ def render() -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cases", default=ROOT / "sweeps" / "paper-cases", type=Path)
-    ap.add_argument("--sweep", default=ROOT / "sweeps" / "paper-x", type=Path)
+    ap.add_argument("--sweep", default=ROOT / "sweeps" / "paper-x", type=Path,
+                    help="the paper preset sweep (Table 2 cases, Figs. 8–10, Table 3)")
+    ap.add_argument("--literal", default=ROOT / "sweeps" / "paper-cases", type=Path,
+                    help="the Table 2 cases with n_SPH counted within h")
     ap.add_argument("--resolution", nargs="*", type=Path,
                     default=sorted((ROOT / "sweeps").glob("resolution-*")), help="sweep folders of the resolution study")
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
-    if (args.cases / "catalog.sqlite").exists():
-        collect_cases(args.cases)
-    if (args.sweep / "summary.csv").exists():
+    if (args.sweep / "catalog.sqlite").exists():
+        from protoimpact.report import build_report
+
+        build_report(args.sweep)  # the figures of however far the sweep has got
+        collect_cases(args.sweep, "table2", time_series=True)
         collect_sweep(args.sweep)
+    if (args.literal / "catalog.sqlite").exists():
+        collect_cases(args.literal, "table2-count-h", time_series=False)
     found = [p for p in args.resolution if (p / "catalog.sqlite").exists()]
     if found:
         collect_resolution(found)

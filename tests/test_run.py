@@ -276,3 +276,22 @@ def test_distant_encounter_leaves_the_impactor_whole(t_end, tmp_path):
     # whole: every impactor particle within its own radius of its centre, none with the target
     assert np.max(np.linalg.norm(snap["positions"][imp] - c_i, axis=1)) < 0.5
     assert np.max(np.linalg.norm(snap["positions"][~imp] - c_t, axis=1)) < 1.2
+
+
+def test_default_neighbour_convention_is_32_within_the_kernel_support():
+    """Default N_SPH = 32 counted within 2h — the reading of eq. 5 that reproduces the paper's
+    Table 2 (docs/reproduction.md; the slow test at x = 0.7).  Checked on a relaxed body by brute
+    force: the neighbours inside 2h of each interior particle, itself excluded."""
+    from scipy.spatial import cKDTree
+
+    from protoimpact.bodies import BodyRequest, get_body
+    from protoimpact.polytrope import Polytrope
+
+    cfg = RunConfig()
+    assert (cfg.count, cfg.n_sph) == ("2h", 32.0)
+    body = get_body(BodyRequest(n=2000, polytrope=Polytrope.from_mass(1.0), engine=cfg.engine_params()))
+    r = np.linalg.norm(body.positions, axis=1)
+    inner = np.flatnonzero(r < 0.6 * np.quantile(r, 0.99))
+    tree = cKDTree(body.positions)
+    counts = np.array([len(tree.query_ball_point(body.positions[j], 2.0 * body.h[j])) - 1 for j in inner])
+    assert abs(counts.mean() - 32.0) < 2.0, counts.mean()

@@ -16,7 +16,9 @@ from protoimpact.sweep import CatalogError, SweepSpec, parse_values, run_sweep
 from protoimpact.sweep.plan import coarse_first
 from protoimpact.sweep.runner import refinement_candidates
 
-BASE = dict(particles=1000, relax_time=4.0, check_time=0.5, t_end=3.0, snapshot_every=3.0)
+# 6 t_P, not less: eq. 18's Hill-scaled linking joins the 57-particle impactor of x = 2.5 only
+# far from the target (measured: at 3 t_P it is five fragments and 7 loose particles, at 6 t_P one)
+BASE = dict(particles=1000, relax_time=4.0, check_time=0.5, t_end=6.0, snapshot_every=6.0)
 
 
 def spec(**grid):

@@ -88,7 +88,7 @@ RUN_FLAGS = {
     "t_end": (float, "end time in t_P (default 14.3)"),
     "snapshot_every": (float, "time between snapshots in t_P (default 1)"),
     "seed": (int, "seed of the body lattices' orientation (default 0)"),
-    "count": (str, "n_SPH counted within 'h' (paper, default) or '2h'"),
+    "count": (str, "n_SPH counted within '2h' (default: reproduces the paper's results) or 'h' (the paper's words)"),
     "n_sph": (float, "N_SPH of eq. 5 (default 32)"),
     "h_max": (float, "cap on h in R_t (default 1)"),
     "checkpoint_every": (float, "wall-clock seconds between checkpoints (default 120)"),

@@ -46,7 +46,10 @@ class RunConfig:
     seed: int = 0                   # rotation of the body lattices
     # SPH (SPEC §4)
     n_sph: float = 32.0
-    count: str = "h"                # n_SPH within h (paper) or "2h"
+    # n_SPH counted within the kernel support 2h (default) or within h (the paper's words).
+    # "2h" reproduces the paper's Table 2 at x = 0.6 and 0.7 (docs/reproduction.md); "h" leaves
+    # the debris dispersed, so the paper's code must have counted within 2h.
+    count: str = "2h"
     h_alpha: float = 0.2
     h_max: float = 1.0              # cap on h [R_t] for lone particles (SPEC §4)
     alpha: float = 1.0

@@ -20,7 +20,8 @@ GRID_KEYS = ("x", "mass_ratio", "vinf", "gamma")
 PRESETS: dict[str, dict[str, Any]] = {
     "quick": {"x": (0.05, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.75, 2.0, 2.5), "particles": 2120, "t_end": 14.3,
               "snapshot_every": 1.0, "refine_depth": 1},
-    "paper": {"x": PAPER_X, "particles": 21_200, "t_end": 14.3, "snapshot_every": 1.0, "refine_depth": 2},
+    # the paper's grid plus its Table 2 cases 1.35 and 1.75: one sweep gives Table 2 and Figs. 8–10
+    "paper": {"x": tuple(sorted(PAPER_X + (1.35, 1.75))), "particles": 21_200, "t_end": 14.3, "snapshot_every": 1.0, "refine_depth": 2},
 }
 
 
