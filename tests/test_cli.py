@@ -35,7 +35,7 @@ def test_bench_json_has_the_agreed_keys(tmp_path, capsys):
     assert main(["bench", "--sizes", "600", "--steps", "2", "--sample", "50", "--json", str(path), "--quiet"]) == 0
     doc = json.loads(path.read_text())
     rows = doc["results"]
-    assert {r["convention"] for r in rows} == {"paper", "2h"}
+    assert {r["convention"] for r in rows} == {"paper", "2h", "default"}
     for r in rows:
         for key in ("N", "step_s", "neighbours", "phases", "gravity_rms_error", "threads", "peak_rss_mib",
                     "gravity_interactions_per_particle"):

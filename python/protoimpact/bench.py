@@ -1,9 +1,10 @@
 """`protoimpact bench`: the engine benchmark of the engine issue.
 
 Times full steps for two spheres of 20 : 1.2 particles (1 M⊕ target, 0.06 M⊕
-impactor at contact distance), split by phase, for both neighbour conventions:
-the paper's (N_SPH = 32 counted within h, ~256 neighbours within 2h) and the
-common one (N_SPH = 50 within 2h).  Each configuration runs in a fresh process
+impactor at contact distance), split by phase, for the neighbour conventions:
+the paper's words ("paper": N_SPH = 32 counted within h, ~256 neighbours within 2h),
+the runs' default ("default": 32 within 2h, the reading that reproduces the paper's
+results) and the common one of modern codes ("2h": 50 within 2h).  Each configuration runs in a fresh process
 so that its peak memory is its own.  The gravity error is measured against
 direct summation on a random sample of particles.
 """
@@ -23,6 +24,7 @@ import numpy as np
 CONVENTIONS = {
     "paper": {"count": "h", "n_sph": 32.0},
     "2h": {"count": "2h", "n_sph": 50.0},
+    "default": {"count": "2h", "n_sph": 32.0},
 }
 
 

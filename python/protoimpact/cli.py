@@ -32,7 +32,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             with open(args.json, "w") as f:
                 json.dump({"analysis": rows}, f, indent=2)
         return 0
-    conventions = list(bench.CONVENTIONS) if args.convention == "both" else [args.convention]
+    conventions = {"all": list(bench.CONVENTIONS), "both": ["paper", "2h"]}.get(args.convention, [args.convention])
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     rows = bench.run(args.sizes, conventions, args.steps, args.sample, progress=log)
     print(bench.format_table(rows))
@@ -279,8 +279,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="benchmark the engine (time per step, phases, gravity error, memory)")
     b.add_argument("--sizes", type=_sizes, default=[2_120, 21_200, 212_000],
                    help="comma-separated particle numbers (default: 2120,21200,212000)")
-    b.add_argument("--convention", choices=["paper", "2h", "both"], default="both",
-                   help="neighbour convention: paper (N_SPH=32 within h), 2h (N_SPH=50 within 2h), or both")
+    b.add_argument("--convention", choices=["paper", "2h", "default", "both", "all"], default="all",
+                   help="neighbour convention: paper (N_SPH=32 within h), 2h (N_SPH=50 within 2h), default "
+                        "(N_SPH=32 within 2h, the runs' default), both (paper and 2h) or all")
     b.add_argument("--steps", type=int, default=20, help="steps timed per configuration (default 20)")
     b.add_argument("--sample", type=int, default=1000, help="particles checked against direct gravity")
     b.add_argument("--json", metavar="FILE", help="also write the results as JSON")
