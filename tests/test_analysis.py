@@ -208,6 +208,30 @@ def test_bookkeeping_partition_and_mass_split(synthetic):
     assert "central body" in text and "outcome:" in text
 
 
+def test_isolated_particles_classified_one_by_one(synthetic):
+    """SPEC §7's optional split: each isolated particle's own orbit about the central body, as an
+    aggregate of radius 0; the three parts add up to M_iso (impactor particles only)."""
+    from protoimpact.analysis.orbits import classify_orbit, hill_radius, mass_radius, orbit_from_state
+
+    ps, truth = synthetic
+    res = analyze(ps)
+    c = res["central"]
+    r_c, v_c, m_c = np.array(c["position"]), np.array(c["velocity"]), c["mass"]
+    expected = {"merging": 0.0, "bounded": 0.0, "escaping": 0.0}
+    for j in sorted(truth["lone"]):
+        if ps.origin[j] != 1:
+            continue
+        orb = orbit_from_state(ps.positions[j] - r_c, ps.velocities[j] - v_c, m_c + ps.masses[j])
+        cls = classify_orbit(orb.a, orb.e, orb.moving_away, mass_radius(m_c, 4.0), hill_radius(m_c))
+        expected[cls] += ps.masses[j] / res["impactor_mass"]
+    split = res["redistribution"]["isolated_by_class"]
+    assert split == pytest.approx({"M_m": expected["merging"], "M_b": expected["bounded"],
+                                   "M_e": expected["escaping"]}, abs=1e-12)
+    assert sum(split.values()) == pytest.approx(res["redistribution"]["M_iso"], abs=1e-12)
+    # the lone particles move at ~0.5 (0.3 per axis), above the escape speed ≤ 0.16 at 15–50 R_t
+    assert split["M_e"] == pytest.approx(10 / 460) and split["M_m"] == split["M_b"] == 0.0
+
+
 def test_clumps_too_close_to_the_central_body_stay_unlinked(synthetic):
     """SPEC §5.3: the linking length shrinks with distance; a target-density clump at 3 R_t does
     not link, and is reported as unlinked, not as an aggregate."""

@@ -194,6 +194,21 @@ def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[
     by_class = {c: [a for a in aggregates if a["class"] == c] for c in ("merging", "bounded", "escaping")}
     lone = (label == Partition.ISOLATED) | (label == Partition.UNLINKED)
 
+    # the isolated particles classified one by one, as aggregates of radius 0 (SPEC §7's option).
+    # Not a substitute for linking: the particles of a clump that eq. 18 no longer links as it
+    # falls back (x = 0.7 at 14.3 t_P, docs/reproduction.md) split over all three classes, because
+    # the clump's class depends on its radius and its internal motions scatter the particles' orbits.
+    lone_idx = np.flatnonzero(lone)
+    lone_class = np.array([_classify(orbit_from_state(pos[j] - r_c, vel[j] - v_c, ps.g * (m_c + m[j])),
+                                     r_central, r_hill) for j in lone_idx], dtype=object)
+
+    def lone_split(origin_mask: np.ndarray, total: float) -> dict[str, float]:
+        out = {}
+        for key, c in (("M_m", "merging"), ("M_b", "bounded"), ("M_e", "escaping")):
+            idx = lone_idx[lone_class == c] if len(lone_idx) else lone_idx
+            out[key] = float(m[idx][origin_mask[idx]].sum()) / total if total > 0 else 0.0
+        return out
+
     def mass_split(origin_mask: np.ndarray, total: float) -> dict[str, float]:
         if total <= 0:
             return {"M_m": 0.0, "M_b": 0.0, "M_e": 0.0, "M_iso": 0.0}
@@ -220,6 +235,7 @@ def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[
         "L_aggregate_spins": l_spins / l_norm, "L_isolated": l_lone / l_norm,
         "L_rest": (l_total - l_m - l_b - l_e - l_spins - l_lone) / l_norm,
         "L_total": l_total / l_norm,
+        "isolated_by_class": lone_split(imp, m_i_total),
         "target": mass_split(~imp, m_t_total),
         "total": mass_split(np.ones(n, bool), m_i_total + m_t_total),
     }

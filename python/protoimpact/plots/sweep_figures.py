@@ -72,9 +72,15 @@ def _figure_lines(x, series, states, keys, ylabel: str, norm: str, paper_boundar
 
 
 def figure_mass(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
-    """Fig. 8: M_m, M_b, M_e (over M_i) against x."""
-    return _figure_lines(x, series, states, ("M_m", "M_b", "M_e"), "fraction of $M_i$", "M_i", paper_boundaries,
-                         ylim=(-0.05, 1.1))
+    """Fig. 8: M_m, M_b, M_e (over M_i) against x; dotted, the isolated mass, which the three
+    curves leave out (where it is large, the debris has not gathered into aggregates)."""
+    fig = _figure_lines(x, series, states, ("M_m", "M_b", "M_e"), "fraction of $M_i$", "M_i", paper_boundaries,
+                        ylim=(-0.05, 1.1))
+    if "M_iso" in series:
+        ax = fig.axes[0]
+        ax.plot(x, series["M_iso"], ls=":", color="0.4", lw=1.2, label="isolated / $M_i$")
+        ax.legend(fontsize=8, loc="center left")
+    return fig
 
 
 def figure_angular_momentum(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
