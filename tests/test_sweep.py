@@ -116,6 +116,23 @@ def test_same_sweep_again_skips_what_is_done(local_sweep):
     assert _catalogue(local_sweep) == before
 
 
+def test_a_finished_run_copied_into_another_sweep_is_adopted_not_rerun(local_sweep, tmp_path):
+    import shutil
+
+    out = tmp_path / "adopting"
+    (out / "runs").mkdir(parents=True)
+    for row in _catalogue(local_sweep):
+        shutil.copytree(local_sweep / "runs" / row["folder"], out / "runs" / row["folder"])
+    before = {r["folder"]: (out / "runs" / r["folder"] / "run.json").read_text() for r in _catalogue(local_sweep)}
+    run_sweep(spec(x=(0.05, 2.5)), out, workers=1, threads=1, progress=False)
+    rows, ref = _catalogue(out), _catalogue(local_sweep)
+    assert [r["status"] for r in rows] == ["done", "done"]
+    for r, q in zip(rows, ref):
+        assert (r["folder"], r["outcome"], r["M_m"], r["M_e"]) == (q["folder"], q["outcome"], q["M_m"], q["M_e"])
+        # not run again: a run rewrites run.json (start time, wall time)
+        assert (out / "runs" / r["folder"] / "run.json").read_text() == before[r["folder"]]
+
+
 def test_a_different_configuration_is_refused_and_nothing_touched(local_sweep):
     before = _catalogue(local_sweep)
     other = SweepSpec(base=RunConfig(**{**BASE, "particles": 1100}), x=(0.05,))

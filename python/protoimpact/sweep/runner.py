@@ -262,7 +262,9 @@ def _make_executor(workers: int | None, threads: int | None, scheduler: str | No
 
 
 def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool) -> None:
-    rows = catalog.todo()
+    # runs whose folder already exists first: finished ones (a run adopted from another sweep of
+    # the same configuration) cost nothing, interrupted ones go on from their checkpoints
+    rows = sorted(catalog.todo(), key=lambda r: not (sf.runs / r["folder"] / "config.toml").exists())
     if not rows:
         return
     say(f"{len(rows)} run(s) to do on {executor.name}")
