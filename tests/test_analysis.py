@@ -232,9 +232,8 @@ def test_isolated_particles_classified_one_by_one(synthetic):
     assert split["M_e"] == pytest.approx(10 / 460) and split["M_m"] == split["M_b"] == 0.0
 
 
-def test_clumps_too_close_to_the_central_body_stay_unlinked(synthetic):
-    """SPEC §5.3: the linking length shrinks with distance; a target-density clump at 3 R_t does
-    not link, and is reported as unlinked, not as an aggregate."""
+def _close_clump(synthetic):
+    """The synthetic central body plus a target-density lattice clump at rest at 3 R_t."""
     ps, _ = synthetic
     g = np.arange(-3, 4) * 0.15  # a lattice clump: no chance pair closer than its spacing
     lattice = np.stack(np.meshgrid(g, g, g), axis=-1).reshape(-1, 3)
@@ -245,10 +244,58 @@ def test_clumps_too_close_to_the_central_body_stay_unlinked(synthetic):
     vel = np.zeros((n, 3))
     h = np.full(n, 0.11)
     f = engine.compute_fields(pos, vel, np.full(n, M0), h, gamma=4.0, K=K4, gravity=False)
-    res = analyze(ParticleSet(positions=pos, velocities=vel, masses=np.full(n, M0), h=h, density=f["density"],
-                              pressure=f["pressure"], sound_speed=f["sound_speed"], origin=np.zeros(n, int)))
+    return k, ParticleSet(positions=pos, velocities=vel, masses=np.full(n, M0), h=h, density=f["density"],
+                          pressure=f["pressure"], sound_speed=f["sound_speed"], origin=np.zeros(n, int))
+
+
+def test_clumps_too_close_to_the_central_body_stay_unlinked_by_eq_18(synthetic):
+    """SPEC §5.3: the linking length shrinks with distance; a target-density clump at 3 R_t does
+    not link by eq. 18, and with the paper's definition is reported as unlinked."""
+    k, ps = _close_clump(synthetic)
+    res = analyze(ps, AnalysisParams(unlinked="isolated"))
     assert res["aggregates"] == []
     assert res["isolated"]["n"] == k and res["isolated"]["n_unlinked"] > 0.8 * k
+
+
+def test_contact_linking_recovers_the_close_clump_as_one_aggregate(synthetic):
+    k, ps = _close_clump(synthetic)
+    res = analyze(ps)  # default: unlinked particles grouped by SPH contact
+    assert len(res["aggregates"]) == 1
+    agg = res["aggregates"][0]
+    assert agg["linking"] == "contact" and agg["n"] + res["isolated"]["n"] == k
+    assert agg["n"] >= 0.8 * k and agg["distance"] == pytest.approx(3.0, abs=0.1)
+    # at rest 3 R_t away: falls straight in
+    assert agg["class"] == "merging"
+
+
+def test_contact_groups_match_brute_force():
+    from protoimpact.analysis.aggregates import contact_groups
+
+    rng = np.random.default_rng(3)
+    n = 300
+    pos = rng.uniform(0, 3, size=(n, 3))
+    vel = rng.normal(scale=0.02, size=(n, 3))
+    h = rng.uniform(0.05, 0.2, n)
+    m0 = 1e-3
+    labels = contact_groups(pos, vel, h, m0, eps_v=2.0)
+    parent = list(range(n))  # union–find over every pair
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for j, k in itertools.combinations(range(n), 2):
+        r = np.linalg.norm(pos[j] - pos[k])
+        if r < h[j] + h[k] and np.sum((vel[j] - vel[k]) ** 2) * r < 2.0 * m0:
+            parent[find(j)] = find(k)
+    roots = [find(j) for j in range(n)]
+    same_ours = labels[:, None] == labels[None, :]
+    same_brute = np.array(roots)[:, None] == np.array(roots)[None, :]
+    np.testing.assert_array_equal(same_ours, same_brute)
+    sizes = np.bincount(labels)
+    assert np.all(np.diff(sizes) <= 0) and sizes.max() > 1  # ranked by size; some pairs do link
 
 
 def test_vector_isolation_option_runs_and_differs_in_definition(synthetic):

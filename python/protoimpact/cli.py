@@ -153,7 +153,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
     params = AnalysisParams(central_radius=args.central_radius, eps_f=args.eps_f, eps_r=args.eps_r,
                             eps_v=args.eps_v, hill_distance_au=args.hill_au, isolation=args.isolation,
-                            rules=OutcomeRules())
+                            unlinked=args.unlinked, rules=OutcomeRules())
     result = analyze_file(args.snapshot, params, impactor_ids=args.impactor_ids,
                           impactor_material=args.impactor_material, gamma=args.gamma, r_t=args.target_radius,
                           m_t=args.target_mass, l_ini=args.l_ini)
@@ -331,6 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--hill-au", type=float, default=1.0, help="heliocentric distance of the Hill radius in AU")
     an.add_argument("--isolation", choices=["scalar", "vector"], default="scalar",
                     help="eq. 17 as printed (scalar sum, default) or with the vector force magnitude")
+    an.add_argument("--unlinked", choices=["contact", "isolated"], default="contact",
+                    help="particles eq. 18 leaves unlinked: grouped by SPH contact into aggregates (default) or "
+                         "counted with the isolated particles (the paper's definition as printed)")
     an.set_defaults(func=cmd_analyze)
 
     sw = sub.add_parser("sweep", help="run a sweep over x (and mass ratio, v_∞, γ) into a sweep folder with "

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Partition", "find_central_body", "isolated_mask", "friends_of_friends", "AnalysisError"]
+__all__ = ["Partition", "find_central_body", "isolated_mask", "friends_of_friends", "contact_groups", "AnalysisError"]
 
 
 class AnalysisError(ValueError):
@@ -95,8 +95,6 @@ def friends_of_friends(pos: np.ndarray, vel: np.ndarray, mass: np.ndarray, centr
                        m0: float, eps_r: float, eps_v: float, g: float = 1.0) -> np.ndarray:
     """Group label of every given particle by eqs. 18–21 (0-based, groups by decreasing size,
     ties broken by the smallest member index)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
     n = len(mass)
@@ -121,9 +119,38 @@ def friends_of_friends(pos: np.ndarray, vel: np.ndarray, mass: np.ndarray, centr
     dv = vel[rows] - vel[cols]
     v2 = np.einsum("ij,ij->i", dv, dv)
     linked = (r < eps_r * hill) & (v2 * r < eps_v * g * m0)       # eq. 18; eq. 19 with V² = G m₀/r
-    graph = coo_matrix((np.ones(int(linked.sum())), (rows[linked], cols[linked])), shape=(n, n))
+    return _components(n, rows[linked], cols[linked])
+
+
+def contact_groups(pos: np.ndarray, vel: np.ndarray, h: np.ndarray, m0: float, eps_v: float,
+                   g: float = 1.0) -> np.ndarray:
+    """Group label of every given particle when pairs within each other's kernel support
+    (r_jk < 2 h_jk, h_jk = (h_j + h_k)/2) and slow enough for eq. 19 are friends (0-based, by
+    decreasing size).  Not the paper's criterion: the analysis offers it for particles that
+    eq. 18 leaves unlinked near the central body, where its Hill-scaled length is shorter than
+    the spacing of a clump of body density (SPEC §5.3, docs/analysis.md)."""
+    from scipy.spatial import cKDTree
+
+    n = len(h)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    pairs = cKDTree(pos).query_pairs(2.0 * float(h.max()), output_type="ndarray")
+    rows, cols = pairs[:, 0], pairs[:, 1]
+    dx = pos[rows] - pos[cols]
+    r = np.sqrt(np.einsum("ij,ij->i", dx, dx))
+    dv = vel[rows] - vel[cols]
+    v2 = np.einsum("ij,ij->i", dv, dv)
+    linked = (r < h[rows] + h[cols]) & (v2 * r < eps_v * g * m0)
+    return _components(n, rows[linked], cols[linked])
+
+
+def _components(n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Connected components of the pair graph, labelled by decreasing size, ties by first member."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
     _, comp = connected_components(graph, directed=False)
-    # relabel by decreasing size, ties by first member
     sizes = np.bincount(comp)
     first = np.full(len(sizes), n)
     np.minimum.at(first, comp, np.arange(n))

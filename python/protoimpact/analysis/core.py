@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from .aggregates import AnalysisError, Partition, find_central_body, friends_of_friends, isolated_mask
+from .aggregates import AnalysisError, Partition, contact_groups, find_central_body, friends_of_friends, isolated_mask
 from .orbits import classify_orbit, hill_radius, mass_radius, orbit_from_state
 from .outcome import OutcomeRules, outcome_state
 
@@ -27,6 +27,12 @@ class AnalysisParams:
     eps_v: float = 2.0              # eq. 19
     hill_distance_au: float = 1.0   # d of the Hill radius (SPEC §5.5)
     isolation: str = "scalar"       # eq. 17 as printed ("scalar") or |vector force| ("vector")
+    # what becomes of particles eq. 18 leaves unlinked: "contact" (default) groups them by SPH
+    # contact (contact_groups) into aggregates; "isolated" reports them with the isolated particles,
+    # the paper's definition as printed.  Eq. 18's Hill-scaled length is shorter than the spacing
+    # of a clump of body density within ~6 R_t; "contact" recovers the paper's 699-particle
+    # aggregate at x = 0.7 (docs/analysis.md, docs/reproduction.md).
+    unlinked: str = "contact"
     rules: OutcomeRules = OutcomeRules()
 
     def __post_init__(self) -> None:
@@ -36,6 +42,8 @@ class AnalysisParams:
                 raise ValueError(f"analysis parameter {name} must be finite and > 0, got {value!r}")
         if self.isolation not in ("scalar", "vector"):
             raise ValueError(f"isolation must be 'scalar' or 'vector', got {self.isolation!r}")
+        if self.unlinked not in ("isolated", "contact"):
+            raise ValueError(f"unlinked must be 'isolated' or 'contact', got {self.unlinked!r}")
 
 
 @dataclass
@@ -169,9 +177,21 @@ def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[
     cand = np.flatnonzero(rest & ~iso)
     groups = friends_of_friends(pos[cand], vel[cand], m[cand], r_c, m_c, m0, params.eps_r, params.eps_v, ps.g)
     sizes = np.bincount(groups) if len(groups) else np.zeros(0, dtype=np.int64)
-    n_agg = int(np.sum(sizes >= 2))
-    # groups are ranked by size, so the aggregates are labels 0 … n_agg − 1
-    label[cand] = np.where(sizes[groups] >= 2, groups, Partition.UNLINKED) if len(groups) else label[cand]
+    members_of = [cand[groups == k] for k in np.flatnonzero(sizes >= 2)]
+    linking = ["eq. 18"] * len(members_of)
+    if params.unlinked == "contact" and len(groups):
+        alone = cand[sizes[groups] < 2]
+        sub = contact_groups(pos[alone], vel[alone], np.asarray(ps.h)[alone], m0, params.eps_v, ps.g)
+        sub_sizes = np.bincount(sub) if len(sub) else np.zeros(0, dtype=np.int64)
+        members_of += [alone[sub == k] for k in np.flatnonzero(sub_sizes >= 2)]
+        linking += ["contact"] * int(np.sum(sub_sizes >= 2))
+    # aggregates are labels 0 … n_agg − 1 by decreasing size, ties by the smallest member
+    order = sorted(range(len(members_of)), key=lambda k: (-len(members_of[k]), int(members_of[k].min())))
+    members_of, linking = [members_of[k] for k in order], [linking[k] for k in order]
+    n_agg = len(members_of)
+    label[cand] = Partition.UNLINKED
+    for k, idx in enumerate(members_of):
+        label[idx] = k
 
     # 4.–6. each aggregate: orbit about the central body and Table 1 class
     r_hill = hill_radius(m_c, params.hill_distance_au)
@@ -181,7 +201,7 @@ def analyze(ps: ParticleSet, params: AnalysisParams = AnalysisParams()) -> dict[
     in_agg = in_agg[np.argsort(label[in_agg], kind="stable")]
     bounds = np.searchsorted(label[in_agg], np.arange(n_agg + 1))
     aggregates = [_aggregate_record(k, in_agg[bounds[k]:bounds[k + 1]], ps, imp, r_c, v_c, m_c, r_central, r_hill)
-                  for k in range(n_agg)]
+                  | {"linking": linking[k]} for k in range(n_agg)]
 
     # 7. redistribution (SPEC §7)
     central_spin = _z_angular_momentum(m[members], pos[members] - r_c, vel[members] - v_c)
