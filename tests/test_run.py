@@ -200,12 +200,13 @@ def test_kill_minus_9_then_resume_gives_the_uninterrupted_result(long_reference,
     _compare_final_states(ref, folder)
 
 
-def test_ctrl_c_writes_a_checkpoint_and_resume_finishes_identically(long_reference, tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_or_sigterm_writes_a_checkpoint_and_resume_finishes_identically(long_reference, tmp_path, signum):
     ref, cfg = long_reference
     out = tmp_path / "interrupted"
     proc = subprocess.Popen(_cli(*_run_args(out, cfg)), stderr=subprocess.PIPE, text=True)
     _wait_for(RunFolder(out).snapshot(3), proc)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert f"protoimpact run --resume {out}" in err

@@ -191,6 +191,33 @@ def test_killed_sweep_resumes_and_every_run_ends_done_exactly_once(tmp_path):
     assert (out / "report.html").exists() and (out / "summary.csv").exists()
 
 
+def test_sigterm_to_the_sweep_checkpoints_its_runs_and_the_sweep_resumes(tmp_path):
+    """What a batch system does at the end of an allocation: SIGTERM to the sweep process only.
+    The sweep passes it to its workers, whose runs checkpoint and stop; nothing is marked failed."""
+    out = tmp_path / "terminated"
+    toml = tmp_path / "relax.toml"
+    toml.write_text("relax_time = 4.0\ncheck_time = 0.5\n")
+    args = ["sweep", "--quiet", "--out", str(out), "--x", "0.6", "--particles", "1000", "--t-end", "6",
+            "--snapshot-every", "0.5", "--workers", "1", "--threads", "1", "--config", str(toml)]
+    code = "import sys; from protoimpact.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", code, *args], stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while not list(out.glob("runs/*/snapshots/snapshot_0002.hdf5")):
+        assert proc.poll() is None, "the sweep ended before it could be stopped"
+        assert time.monotonic() - t0 < 300
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    (row,) = _catalogue(out)
+    assert row["status"] == "running" and row["attempts"] == 1  # not failed: resumed next time
+    info = json.loads((out / "runs" / row["folder"] / "run.json").read_text())
+    assert info["status"] == "interrupted" and 0 < info["time_tP"] < 6  # the worker checkpointed
+    assert main(args) == 0
+    (row,) = _catalogue(out)
+    assert row["status"] == "done" and row["attempts"] == 2
+
+
 def test_dask_local_cluster_gives_the_same_catalogue(local_sweep, tmp_path):
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "dask"

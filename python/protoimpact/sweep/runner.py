@@ -75,7 +75,24 @@ def execute_run(config: dict[str, Any], folder: str, threads: int | None = None)
 
 def _init_worker(threads: int) -> None:
     os.environ["RAYON_NUM_THREADS"] = str(threads)
+    stop_cleanly_on_signals()  # SIGTERM from the sweep (or a batch system): checkpoint, then stop
     _die_with_parent()
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def stop_cleanly_on_signals() -> None:
+    """SIGTERM (what batch systems send at the end of an allocation, and ``kill``) and SIGINT
+    (even where a background shell set it to be ignored) raise KeyboardInterrupt, the path on
+    which a run writes its checkpoint and status before it stops."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():  # (signal handlers live there only)
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _die_with_parent() -> None:
@@ -147,6 +164,9 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                     if not new:
                         break
                     say(f"refinement: {new} new run(s) between x values of different outcome")
+            except KeyboardInterrupt:
+                executor.interrupt()
+                raise
             finally:
                 executor.close()
         finally:
@@ -222,6 +242,12 @@ class _LocalExecutor:
         done, _ = wait(futures, return_when=FIRST_COMPLETED)
         return done
 
+    def interrupt(self) -> None:
+        """Asks every worker to checkpoint its run and stop (SIGTERM, see stop_cleanly_on_signals)."""
+        for process in list(getattr(self.pool, "_processes", {}).values()):  # no public accessor
+            if process.is_alive():
+                process.terminate()
+
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
@@ -245,6 +271,9 @@ class _DaskExecutor:
         from distributed import wait as dwait
 
         return dwait(list(futures), return_when="FIRST_COMPLETED").done
+
+    def interrupt(self) -> None:
+        """The cluster's runs go on (another client resumes the sweep); only this client stops."""
 
     def close(self) -> None:
         self.client.close()
