@@ -149,7 +149,8 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
             catalog.bind(spec.base_digest(), spec.to_dict())
             stale = catalog.reset_stale()
             if stale:
-                say(f"{stale} run(s) interrupted by an earlier sweep will be resumed")
+                say(f"{stale} run(s) queued or running when an earlier sweep stopped go back in the queue "
+                    f"(those it had started resume from their checkpoints)")
             for cfg in expand_grid(spec):
                 catalog.add(cfg, run_folder_name(cfg))
             _prepare_bodies(catalog, say)
