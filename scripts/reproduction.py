@@ -2,7 +2,7 @@
 
 Two stages, one command:
 
-    python scripts/reproduction.py [--sweep DIR] [--literal DIR] [--resolution DIR ...]
+    python scripts/reproduction.py [--reanalyze] [--sweep DIR] [--literal DIR] [--resolution DIR ...]
 
 The sweeps it reads (run them first; each resumes if interrupted, and a partial sweep is
 reported as far as it got):
@@ -212,8 +212,16 @@ def main() -> None:
                     help="the Table 2 cases with n_SPH counted within h")
     ap.add_argument("--resolution", nargs="*", type=Path,
                     default=sorted((ROOT / "sweeps").glob("resolution-*")), help="sweep folders of the resolution study")
+    ap.add_argument("--reanalyze", action="store_true",
+                    help="first re-run the analysis of every finished run with the current code (stop the sweeps first)")
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
+    if args.reanalyze:
+        from protoimpact.sweep.runner import reanalyse
+
+        for folder in [args.sweep, args.literal, *args.resolution]:
+            if (folder / "catalog.sqlite").exists():
+                reanalyse(folder, log=print)
     if (args.sweep / "catalog.sqlite").exists():
         from protoimpact.report import build_report
 
