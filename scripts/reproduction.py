@@ -174,6 +174,14 @@ def render() -> str:
     lines += ["## Figs. 8–10 and Table 3 — the sweep over x", ""]
     data = json.loads(res.read_text()) if res.exists() else {"groups": []}
     grp = next((g for g in data["groups"] if (g["mass_ratio"], g["vinf"], g["gamma"]) == (0.06, 0.0, 4.0)), None)
+    sweep_rows = list(csv.DictReader((OUT / "sweep.csv").open())) if (OUT / "sweep.csv").exists() else []
+    if sweep_rows:
+        done = sorted(float(r["x"]) for r in sweep_rows if r["status"] == "done")
+        todo = sorted(float(r["x"]) for r in sweep_rows if r["status"] != "done")
+        lines += [f"Runs done: {len(done)} of {len(sweep_rows)} (x = {', '.join(f'{x:g}' for x in done)})"
+                  + (f"; still to run: x = {', '.join(f'{x:g}' for x in todo)} — the sweep resumes, and "
+                     "refinement runs are added at the phase boundaries once the grid is complete." if todo else "."),
+                  ""]
     if grp:
         for name in sorted((OUT / "figures").glob("*.png")):
             lines.append(f"![{name.stem}](reproduction/figures/{name.name})")
@@ -188,16 +196,19 @@ def render() -> str:
         lines += ["", f"Integration rule: {data['integration_rule']}", ""]
     else:
         lines += ["Not run yet.", ""]
-    lines += ["## Resolution study (x = 0.5)", ""]
+    lines += ["## Resolution study (x = 0.5)", "",
+              "The paper: 21,200 and 212,000 particles give the same redistribution of mass and angular "
+              "momentum at x = 0.5; 2,120 particles do not (Sec. 2.3; no numbers given).", ""]
     resolution = OUT / "resolution.csv"
-    if resolution.exists():
-        rows = list(csv.DictReader(resolution.open()))
-        lines += ["| N | outcome | M_m | M_b | M_e | isolated | L_m | L_b | L_e |", "|---|---|---|---|---|---|---|---|---|"]
-        for r in rows:
-            lines.append("| " + " | ".join([r["particles"], r["outcome"]] + [f"{float(r[k]):.3f}" for k in
+    rows = {int(r["particles"]): r for r in csv.DictReader(resolution.open())} if resolution.exists() else {}
+    lines += ["| N | outcome | M_m | M_b | M_e | isolated | L_m | L_b | L_e |", "|---|---|---|---|---|---|---|---|---|"]
+    for n in (2120, 21_200, 212_000):
+        r = rows.get(n)
+        if r:
+            lines.append("| " + " | ".join([f"{n:,}", r["outcome"]] + [f"{float(r[k]):.3f}" for k in
                                              ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e")]) + " |")
-    else:
-        lines.append("Not run yet.")
+        else:
+            lines.append(f"| {n:,} | not run yet | | | | | | | |")
     notes = OUT / "notes.md"
     lines += ["", "## Differences and what we found", ""]
     lines.append(notes.read_text() if notes.exists() else "(no notes yet)")
