@@ -48,9 +48,9 @@ def test_relaxed_20000_particle_target_follows_lane_emden_and_stays_put():
 
 def check_x07_against_table_2(folder):
     """Table 2 at x = 0.7 (paper: central body 20,498 = 19,975 + 523; a merging aggregate of 699
-    particles, 674 from the impactor, a = 6.3 R_t, e = 0.783).  Our clump is on a slightly
-    smaller orbit (a ≈ 5.9) and at 14.3 t_P has fallen back to ~2 R_t, where eq. 18's Hill-scaled
-    linking no longer joins it; near its apocentre (8 t_P) the analysis finds it whole."""
+    particles, 674 from the impactor, a = 6.3 R_t, e = 0.783).  At 14.3 t_P our clump has fallen
+    back to ~2 R_t, where eq. 18 no longer links it and the contact grouping (the analysis
+    default) does; near its apocentre (8 t_P) eq. 18 alone finds it whole."""
     from protoimpact.analysis import analyze_file
     from protoimpact.run import RunFolder
 
@@ -58,6 +58,10 @@ def check_x07_against_table_2(folder):
     final = analyze_file(run.final_snapshot())
     c = final["central"]
     assert c["n_t"] >= 19_900 and 400 <= c["n_i"] <= 650, c
+    clump = final["aggregates"][0]
+    assert 600 <= clump["n"] <= 800 and clump["n_i"] >= 0.9 * clump["n"], clump
+    assert clump["class"] == "merging" and 5.0 < clump["a"] < 7.5 and 0.7 < clump["e"] < 0.85, clump
+    assert final["outcome"] == "multiple impact"
     apocentre = analyze_file(run.snapshot(8))
     clump = apocentre["aggregates"][0]
     assert 600 <= clump["n"] <= 800 and clump["n_i"] >= 0.9 * clump["n"], clump
