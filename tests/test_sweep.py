@@ -197,7 +197,7 @@ def test_sigterm_to_the_sweep_checkpoints_its_runs_and_the_sweep_resumes(tmp_pat
     out = tmp_path / "terminated"
     toml = tmp_path / "relax.toml"
     toml.write_text("relax_time = 4.0\ncheck_time = 0.5\n")
-    args = ["sweep", "--quiet", "--out", str(out), "--x", "0.6", "--particles", "1000", "--t-end", "6",
+    args = ["sweep", "--quiet", "--out", str(out), "--x", "0.6,1.2,2.0", "--particles", "1000", "--t-end", "6",
             "--snapshot-every", "0.5", "--workers", "1", "--threads", "1", "--config", str(toml)]
     code = "import sys; from protoimpact.cli import main; sys.exit(main(sys.argv[1:]))"
     proc = subprocess.Popen([sys.executable, "-c", code, *args], stderr=subprocess.PIPE, text=True)
@@ -209,13 +209,14 @@ def test_sigterm_to_the_sweep_checkpoints_its_runs_and_the_sweep_resumes(tmp_pat
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
-    (row,) = _catalogue(out)
-    assert row["status"] == "running" and row["attempts"] == 1  # not failed: resumed next time
-    info = json.loads((out / "runs" / row["folder"] / "run.json").read_text())
+    rows = _catalogue(out)
+    assert all(r["status"] in ("running", "pending") for r in rows)  # none failed: resumed next time
+    started = [r for r in rows if (out / "runs" / r["folder"]).exists()]
+    assert len(started) == 1  # the runs still queued to the worker were not started after the signal
+    info = json.loads((out / "runs" / started[0]["folder"] / "run.json").read_text())
     assert info["status"] == "interrupted" and 0 < info["time_tP"] < 6  # the worker checkpointed
     assert main(args) == 0
-    (row,) = _catalogue(out)
-    assert row["status"] == "done" and row["attempts"] == 2
+    assert [r["status"] for r in _catalogue(out)] == ["done"] * 3
 
 
 def test_dask_local_cluster_gives_the_same_catalogue(local_sweep, tmp_path):

@@ -60,6 +60,8 @@ def summarise(folder: Path) -> dict[str, Any]:
 def execute_run(config: dict[str, Any], folder: str, threads: int | None = None) -> dict[str, Any]:
     """Runs (or resumes) one run of a sweep in ``folder`` and returns its summary.  Runs in a
     worker process; touches nothing but its own run folder (and the shared body cache)."""
+    if _stopping:  # the pool hands a worker its next queued task even after SIGTERM
+        raise KeyboardInterrupt("the sweep is stopping: run not started")
     if threads:
         os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
     from ..run import RunFolder, resume_run, start_run
@@ -79,7 +81,12 @@ def _init_worker(threads: int) -> None:
     _die_with_parent()
 
 
+_stopping = False  # set in a worker by SIGTERM: it must not start the runs still queued to it
+
+
 def _raise_interrupt(signum, frame):
+    global _stopping
+    _stopping = True
     raise KeyboardInterrupt(f"signal {signum}")
 
 
