@@ -296,3 +296,45 @@ def test_default_neighbour_convention_is_32_within_the_kernel_support():
     tree = cKDTree(body.positions)
     counts = np.array([len(tree.query_ball_point(body.positions[j], 2.0 * body.h[j])) - 1 for j in inner])
     assert abs(counts.mean() - 32.0) < 2.0, counts.mean()
+
+
+@pytest.mark.parametrize("where", ["between a step and its callback", "between a step's history row and its snapshot"])
+def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tmp_path, monkeypatch, where):
+    """A signal can land anywhere; the checkpoint written on the interrupt must carry the history
+    that belongs to its state.  (Found in CI: a Ctrl-C between step 110 and its callback lost
+    history row 110.)  Both places are forced here, deterministically."""
+    from protoimpact import run as runmod
+
+    out = tmp_path / "r"
+    with monkeypatch.context() as m:
+        if where.startswith("between a step and"):
+            original = runmod.Simulation.advance_to
+
+            def advance_to(self, t_end, callback=None, every=1):
+                def cb(s):
+                    if s.steps == 30:  # a multiple of history_every: its row is due
+                        raise KeyboardInterrupt
+                    return callback(s)
+                return original(self, t_end, cb, every)
+
+            m.setattr(runmod.Simulation, "advance_to", advance_to)
+        else:
+            original_write = runmod.write_snapshot
+            calls = {"n": 0}
+
+            def write_snapshot(path, snap):
+                calls["n"] += 1
+                if calls["n"] == 3:
+                    raise KeyboardInterrupt
+                return original_write(path, snap)
+
+            m.setattr(runmod, "write_snapshot", write_snapshot)
+        with pytest.raises(KeyboardInterrupt):
+            start_run(small(), out, quiet=True)
+    assert RunFolder(out).read_info()["status"] == "interrupted"
+    resume_run(out, quiet=True)
+    _compare_final_states(reference_run, RunFolder(out))
+    for a, b in zip(reference_run.snapshot_files(), RunFolder(out).snapshot_files(), strict=True):
+        sa, sb = read_snapshot(a), read_snapshot(b)
+        for key in ("positions", "velocities", "h", "density", "pressure", "acc_hydro"):
+            np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")

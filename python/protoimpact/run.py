@@ -432,10 +432,14 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         last_checkpoint = time.monotonic()
 
     index = next_snapshot
+    at_snapshot = False  # advance_to reached times[index]; the snapshot is not written yet
 
-    def on_step(s: Simulation) -> bool:
+    def record_history(s: Simulation) -> None:
         if s.steps % config.history_every == 0 and history[-1][0] != s.steps:
             history.append(_history_row(s))
+
+    def on_step(s: Simulation) -> bool:
+        record_history(s)
         if time.monotonic() - last_checkpoint > config.checkpoint_every:
             save_checkpoint(index)
         progress.update(s)
@@ -447,13 +451,24 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         sim.reset_timers()
         while index < len(times):
             sim.advance_to(times[index] * units.T_P, on_step, every=1)
+            at_snapshot = True
+            if history[-1][0] != sim.steps:
+                history.append(_history_row(sim))
             write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
             index += 1
-            if not history or history[-1][0] != sim.steps:
-                history.append(_history_row(sim))
+            at_snapshot = False
             save_checkpoint(index)
             progress.update(sim, force=True)
     except KeyboardInterrupt:
+        # the signal may land after a step and before its callback recorded the step's history row,
+        # or after reaching a snapshot time and before the snapshot was written: finish those first
+        # (a restored run has no ρ, P until its next step, so it could not write that snapshot)
+        record_history(sim)
+        if at_snapshot:
+            if history[-1][0] != sim.steps:
+                history.append(_history_row(sim))
+            write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
+            index += 1
         save_checkpoint(index)
         info.update(status="interrupted", wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
         write_json_atomic(folder.info, info)
