@@ -438,6 +438,14 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         if s.steps % config.history_every == 0 and history[-1][0] != s.steps:
             history.append(_history_row(s))
 
+    def write_reached_snapshot() -> None:
+        nonlocal index, at_snapshot
+        if history[-1][0] != sim.steps:  # the snapshot's step gets a history row
+            history.append(_history_row(sim))
+        write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
+        index += 1
+        at_snapshot = False
+
     def on_step(s: Simulation) -> bool:
         record_history(s)
         if time.monotonic() - last_checkpoint > config.checkpoint_every:
@@ -452,11 +460,7 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         while index < len(times):
             sim.advance_to(times[index] * units.T_P, on_step, every=1)
             at_snapshot = True
-            if history[-1][0] != sim.steps:
-                history.append(_history_row(sim))
-            write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
-            index += 1
-            at_snapshot = False
+            write_reached_snapshot()
             save_checkpoint(index)
             progress.update(sim, force=True)
     except KeyboardInterrupt:
@@ -465,10 +469,7 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         # (a restored run has no ρ, P until its next step, so it could not write that snapshot)
         record_history(sim)
         if at_snapshot:
-            if history[-1][0] != sim.steps:
-                history.append(_history_row(sim))
-            write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
-            index += 1
+            write_reached_snapshot()
         save_checkpoint(index)
         info.update(status="interrupted", wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
         write_json_atomic(folder.info, info)
