@@ -194,7 +194,9 @@ def test_kill_minus_9_then_resume_gives_the_uninterrupted_result(long_reference,
     folder = RunFolder(out)
     assert folder.read_info()["status"] == "running"  # killed: nobody marked it
     assert not folder.snapshot(len(snapshot_times(cfg)) - 1).exists()
-    assert not list(out.rglob("*.tmp")) or True  # a temporary file may be left by the kill; never under a real name
+    # the kill may leave a temporary file, but every file under a real name is complete
+    for snap in folder.snapshot_files():
+        read_snapshot(snap)
     subprocess.run(_cli("run", "--quiet", "--resume", str(out)), check=True, timeout=300)
     assert folder.read_info()["status"] == "done"
     _compare_final_states(ref, folder)
