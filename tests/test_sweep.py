@@ -63,6 +63,18 @@ def test_coarse_first_covers_the_range_before_refining_it():
         assert sorted(coarse_first(n)) == list(range(n))
 
 
+def test_paper_preset_is_the_reproduction_grid():
+    # issue 6: x = 0.1 … 2.0 every 0.05, with the paper's own values (SPEC §3) and Table 2's cases
+    from protoimpact.paper import TABLE_2_CASES
+    from protoimpact.sweep.plan import PAPER_X, PRESETS
+
+    x = PRESETS["paper"]["x"]
+    inner = [v for v in x if 0.1 <= v <= 2.0]
+    assert len(inner) == 39 and max(abs(b - a - 0.05) for a, b in zip(inner, inner[1:])) < 1e-9
+    assert set(PAPER_X) <= set(x) and set(TABLE_2_CASES) <= set(x)
+    assert PRESETS["paper"]["particles"] == 21_200 and PRESETS["paper"]["t_end"] == 14.3
+
+
 def test_catalogue_todo_order_interrupted_then_coarse_first(tmp_path):
     from protoimpact.sweep.catalog import Catalog
     from protoimpact.sweep.plan import expand_grid, run_folder_name

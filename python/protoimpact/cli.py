@@ -345,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
             sw.add_argument("--" + key.replace("_", "-"), dest=key, type=kind, default=None, help=text)
     sw.add_argument("--config", metavar="TOML", help="sweep file: run options, grid lists, refine_depth, refine_tolerance")
     sw.add_argument("--preset", choices=["quick", "paper"], help="quick: 2,120 particles, 11 x values, ≤ 15 min on 2 cores; "
-                                                                 "paper: the paper's grid at 21,200 particles")
+                                                                 "paper: 21,200 particles, x = 0.1 … 2.0 every 0.05 plus 0.05, 2.5 (issue 6)")
     sw.add_argument("--refine-depth", type=int, default=None, help="bisection levels at phase boundaries (default 0)")
     sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
     sw.add_argument("--out", metavar="DIR", required=True, help="sweep folder (created, or resumed if it is this sweep's)")

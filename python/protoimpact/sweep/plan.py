@@ -10,18 +10,22 @@ from typing import Any
 
 from ..config import ConfigError, RunConfig, from_dict
 
-__all__ = ["SweepSpec", "coarse_first", "expand_grid", "parse_values", "run_folder_name", "PAPER_X", "GRID_KEYS", "PRESETS"]
+__all__ = ["SweepSpec", "coarse_first", "expand_grid", "parse_values", "run_folder_name", "PAPER_X", "REPRODUCTION_X", "GRID_KEYS", "PRESETS"]
 
 #: the paper's r_min values: 0.1 … 2.0 in steps of 0.1, plus 0.05 and 2.5 (SPEC §3)
 PAPER_X = (0.05,) + tuple(round(0.1 * k, 10) for k in range(1, 21)) + (2.5,)
+#: the reproduction's grid: 0.1 … 2.0 in steps of 0.05 (issue 6), plus 0.05 and 2.5
+REPRODUCTION_X = (0.05,) + tuple(round(0.05 * k, 10) for k in range(2, 41)) + (2.5,)
 GRID_KEYS = ("x", "mass_ratio", "vinf", "gamma")
 
 #: named sweeps; "quick" is the README's main job (≤ 15 minutes on 2 cores)
 PRESETS: dict[str, dict[str, Any]] = {
     "quick": {"x": (0.05, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.75, 2.0, 2.5), "particles": 2120, "t_end": 14.3,
               "snapshot_every": 1.0, "refine_depth": 1},
-    # the paper's grid plus its Table 2 cases 1.35 and 1.75: one sweep gives Table 2 and Figs. 8–10
-    "paper": {"x": tuple(sorted(PAPER_X + (1.35, 1.75))), "particles": 21_200, "t_end": 14.3, "snapshot_every": 1.0, "refine_depth": 2},
+    # the reproduction (issue 6): x = 0.1 … 2.0 in steps of 0.05 — twice the paper's density, so
+    # it holds the Table 2 cases 1.35 and 1.75 — plus 0.05 and 2.5; one bisection at each phase
+    # boundary (Δx = 0.025 there).  One sweep gives Table 2 and Figs. 8–10.
+    "paper": {"x": REPRODUCTION_X, "particles": 21_200, "t_end": 14.3, "snapshot_every": 1.0, "refine_depth": 1},
 }
 
 
