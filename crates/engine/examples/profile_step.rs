@@ -6,7 +6,9 @@ use protoimpact_engine::{sample, NeighbourCount, Params, Polytrope, Simulation};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).map(|s| s.parse().expect("N")).unwrap_or(21_200);
-    let paper = args.get(2).map(|s| s != "2h").unwrap_or(true);
+    // "paper": 32 within h; "2h": 50 within 2h (the bench's); "default": 32 within 2h (the runs')
+    let convention = args.get(2).map(String::as_str).unwrap_or("paper");
+    let paper = convention == "paper";
     let steps: usize = args.get(3).map(|s| s.parse().expect("steps")).unwrap_or(10);
     let mut params = Params::default();
     // Shape overrides for tuning: PI_LEAF, PI_GROUP, PI_THETA.
@@ -14,10 +16,15 @@ fn main() {
     if let Some(v) = env("PI_LEAF") { params.tree.leaf_size = v as usize; }
     if let Some(v) = env("PI_GROUP") { params.tree.group_size = v as usize; }
     if let Some(v) = env("PI_THETA") { params.gravity.theta = v; }
-    let (n_within, factor) = if paper { (32.0, 1.0) } else { (50.0, 2.0) };
+    let (n_within, factor) = match convention {
+        "paper" => (32.0, 1.0),
+        "2h" => (50.0, 2.0),
+        "default" => (32.0, 2.0),
+        other => panic!("convention {other:?}: paper, 2h or default"),
+    };
     if !paper {
         params.sph.count = NeighbourCount::Within2H;
-        params.sph.n_sph = 50.0;
+        params.sph.n_sph = n_within;
     }
     let parts = sample::two_spheres(n, n_within, factor, 1);
     let mut sim = Simulation::new(parts, params, Box::new(Polytrope::new(2.0, 4.0).unwrap()), 0.0).unwrap();
@@ -33,7 +40,7 @@ fn main() {
     let nb: f64 = sim.fields.n_2h.iter().map(|&x| x as f64).sum::<f64>() / n as f64;
     println!(
         "N={n} {}: {:.1} ms/step | tree {:.1} neigh {:.1} dens {:.1} hydro {:.1} grav {:.1} integ {:.1} | nb2h {nb:.0} | grav cells {:.0} parts {:.0}",
-        if paper { "paper" } else { "2h" },
+        convention,
         1e3 * per, ms(t.tree), ms(t.neighbours), ms(t.density), ms(t.hydro), ms(t.gravity), ms(t.integrate),
         sim.gravity_stats.cells_per_particle, sim.gravity_stats.particles_per_particle
     );

@@ -155,6 +155,11 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, 
                     // listed: r < h_j + max((c−1) h_j, h_k)  (see `reach`)
                     let rr = h0 + extra.max(hk);
                     let listed = r2.simd_lt(rr * rr).to_bitmask();
+                    if listed == 0 {
+                        // nothing of these 8 is listed, so nothing is inside 2h_jk (the kernel
+                        // adds exactly 0) or inside the counting sphere: skip the arithmetic
+                        continue;
+                    }
                     n_count += r2.simd_lt(count_r2).to_bitmask().count_ones();
                     n_two += (listed & r2.simd_lt(two_h2).to_bitmask()).count_ones();
                     // eq. 4 with h_jk = (h_j + h_k)/2

@@ -17,12 +17,13 @@ use rayon::prelude::*;
 
 #[derive(Default)]
 struct Scratch {
-    // cells: centre of mass, mass, quadrupole
+    // cells: centre of mass, mass, quadrupole (one array per component, so that the SIMD
+    // loop loads 8 cells' components contiguously instead of gathering them)
     cx: Vec<f64>,
     cy: Vec<f64>,
     cz: Vec<f64>,
     cm: Vec<f64>,
-    cq: Vec<[f64; 6]>,
+    cq: [Vec<f64>; 6],
     // particles: position, mass, h
     px: Vec<f64>,
     py: Vec<f64>,
@@ -37,7 +38,9 @@ impl Scratch {
         self.cy.clear();
         self.cz.clear();
         self.cm.clear();
-        self.cq.clear();
+        for c in &mut self.cq {
+            c.clear();
+        }
         self.px.clear();
         self.py.clear();
         self.pz.clear();
@@ -70,7 +73,9 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
                     s.cy.push(n.com[1]);
                     s.cz.push(n.com[2]);
                     s.cm.push(n.mass);
-                    s.cq.push(n.quad);
+                    for (c, &q) in s.cq.iter_mut().zip(&n.quad) {
+                        c.push(q);
+                    }
                     i = n.next as usize;
                 } else if n.leaf {
                     for k in n.range() {
@@ -128,11 +133,11 @@ fn particle_term(dx: f64, dy: f64, dz: f64, m: f64, hjk: f64) -> [f64; 4] {
     [-m * f * dx, -m * f * dy, -m * f * dz, -m * gp]
 }
 
-/// SIMD multipole term for 8 cells (same formula as `cell_term`).
+/// SIMD multipole term for 8 cells (same formula as `cell_term`); q: the six quadrupole
+/// components, each for the 8 cells.
 #[inline(always)]
-fn cell_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, q: &[[f64; 6]]) -> [f64x8; 4] {
-    let qk = |k: usize| f64x8::from([q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k]]);
-    let (q0, q1, q2, q3, q4, q5) = (qk(0), qk(1), qk(2), qk(3), qk(4), qk(5));
+fn cell_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, q: [f64x8; 6]) -> [f64x8; 4] {
+    let [q0, q1, q2, q3, q4, q5] = q;
     let r2 = dx * dx + dy * dy + dz * dz;
     let inv_r = rsqrt(r2);
     let inv_r2 = inv_r * inv_r;
@@ -183,14 +188,15 @@ fn evaluate(s: &Scratch, x: &Vec3, hj: f64) -> (Vec3, f64) {
     let full = nc - nc % LANES;
     for i in (0..full).step_by(LANES) {
         let r = i..i + LANES;
-        let t = cell_term_x8(x0 - load(&s.cx[r.clone()]), y0 - load(&s.cy[r.clone()]), z0 - load(&s.cz[r.clone()]), load(&s.cm[r.clone()]), &s.cq[r]);
+        let q = std::array::from_fn(|k| load(&s.cq[k][r.clone()]));
+        let t = cell_term_x8(x0 - load(&s.cx[r.clone()]), y0 - load(&s.cy[r.clone()]), z0 - load(&s.cz[r.clone()]), load(&s.cm[r.clone()]), q);
         for c in 0..4 {
             acc[c] += t[c];
         }
     }
     let mut tail = [0.0f64; 4];
     for i in full..nc {
-        let t = cell_term(x[0] - s.cx[i], x[1] - s.cy[i], x[2] - s.cz[i], s.cm[i], s.cq[i]);
+        let t = cell_term(x[0] - s.cx[i], x[1] - s.cy[i], x[2] - s.cz[i], s.cm[i], std::array::from_fn(|k| s.cq[k][i]));
         for c in 0..4 {
             tail[c] += t[c];
         }
@@ -269,7 +275,7 @@ mod tests {
             let q: Vec<[f64; 6]> = (0..8).map(|_| std::array::from_fn(|_| 0.01 * rng.normal())).collect();
             let v = |a: [f64; 8]| f64x8::from(a);
             let tp = particle_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), v(h));
-            let tc = cell_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), &q);
+            let tc = cell_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), std::array::from_fn(|k| v(std::array::from_fn(|l| q[l][k]))));
             for l in 0..8 {
                 let sp = particle_term(d[0][l], d[1][l], d[2][l], m[l], h[l]);
                 let sc = cell_term(d[0][l], d[1][l], d[2][l], m[l], q[l]);
