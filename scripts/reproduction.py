@@ -29,7 +29,7 @@ import sqlite3
 from pathlib import Path
 
 from protoimpact import units
-from protoimpact.paper import PHASE_BOUNDARIES, TABLE_2, TABLE_3
+from protoimpact.paper import IMPACTOR_PARTICLES, PHASE_BOUNDARIES, TABLE_2, TABLE_3
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "docs" / "reproduction"
@@ -95,16 +95,17 @@ def collect_time_sensitivity(sweep: Path) -> None:
     docs/reproduction/sweep-t12.csv: how much the outcomes, Figs. 8-10 and Table 3 depend on
     the time of analysis."""
     from protoimpact.analysis import analyze_file
+    from protoimpact.config import from_dict
+    from protoimpact.run import RunFolder, snapshot_times
 
     with open(OUT / "sweep-t12.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["x", "time_tP", "outcome", "M_m", "M_b", "M_e", "M_iso"])
         for row in _done_runs(sweep):
-            snaps = sorted((sweep / "runs" / row["folder"] / "snapshots").glob("snapshot_*.hdf5"))
-            snap = snaps[round(EARLIER_ANALYSIS_TP)] if len(snaps) > round(EARLIER_ANALYSIS_TP) else None
-            if snap is None:
+            times = snapshot_times(from_dict(json.loads(row["config"]), "sweep run"))
+            if EARLIER_ANALYSIS_TP not in times:
                 continue
-            a = analyze_file(snap)
+            a = analyze_file(RunFolder(sweep / "runs" / row["folder"]).snapshot(times.index(EARLIER_ANALYSIS_TP)))
             r = a["redistribution"]
             w.writerow([row["x"], round(a["time"] / units.T_P, 6), a["outcome"]]
                        + [r[k] for k in ("M_m", "M_b", "M_e", "M_iso")])
@@ -164,13 +165,13 @@ def _case_summary(case: dict, aggregates: int = 0) -> str:
 
 
 def _paper_census(x: float) -> dict:
-    """M_m, M_b, M_e and the isolated remainder (fractions of the impactor's 1,200 particles)
+    """M_m, M_b, M_e and the isolated remainder (fractions of the impactor's particles)
     from the central body and the aggregates Table 2 lists (the paper lists only the largest)."""
     (_, _, central_ni), rows = TABLE_2[x]
     n_i = {"merging": central_ni, "bounded": 0, "escaping": 0}
     for _, _, _, ni, _, _, cls in rows:
         n_i[cls] += ni
-    m = {f"M_{c[0]}": v / 1200 for c, v in zip(("m", "b", "e"), n_i.values())}
+    m = {f"M_{c[0]}": v / IMPACTOR_PARTICLES for c, v in zip(("m", "b", "e"), n_i.values())}
     m["M_iso"] = 1.0 - sum(m.values())
     return m
 
@@ -217,9 +218,9 @@ def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
              f"| M | f₁ at 14.3 t_P | f₁ at {EARLIER_ANALYSIS_TP:g} t_P | f₂ at 14.3 t_P | "
              f"f₂ at {EARLIER_ANALYSIS_TP:g} t_P |", "|---|---|---|---|---|"]
     for key in ("M_m", "M_m+M_b"):
-        def m(rows):
-            return [float(rows[x]["M_m"]) + (float(rows[x]["M_b"]) if key == "M_m+M_b" else 0.0) for x in xs]
-        f_final, f_early = cross_section_factors(xs, m(final)), cross_section_factors(xs, m(early))
+        parts = key.split("+")
+        f_final, f_early = (cross_section_factors(xs, [sum(float(rows[x][k]) for k in parts) for x in xs])
+                            for rows in (final, early))
         lines.append(f"| {key} | {f_final[0]:.3f} | {f_early[0]:.3f} | {f_final[1]:.3f} | {f_early[1]:.3f} |")
     return lines + [""]
 

@@ -3,7 +3,10 @@ against (SPEC §9), in one place: Table 2, Table 3, the phase boundaries of Fig.
 
 from __future__ import annotations
 
-__all__ = ["TABLE_2", "TABLE_3", "PHASE_BOUNDARIES", "TABLE_2_CASES"]
+__all__ = ["TABLE_2", "TABLE_3", "PHASE_BOUNDARIES", "TABLE_2_CASES", "IMPACTOR_PARTICLES"]
+
+#: the impactor's share of the paper's 21,200 particles (Sec. 2.3: 20,000 + 1,200)
+IMPACTOR_PARTICLES = 1_200
 
 #: x → (central body (n, n_t, n_i), [(index, n, n_t, n_i, |a| [R_t], e, class), …]) — Table 2.
 #: The paper tabulates |a|; for e > 1 the semi-major axis is negative.
