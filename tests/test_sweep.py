@@ -94,6 +94,66 @@ def test_catalogue_todo_order_interrupted_then_coarse_first(tmp_path):
     cat.close()
 
 
+def test_catalogue_todo_puts_runs_between_different_outcomes_first(tmp_path):
+    from protoimpact.sweep.catalog import Catalog
+    from protoimpact.sweep.plan import expand_grid, run_folder_name
+
+    cat = Catalog(tmp_path / "catalog.sqlite")
+    xs = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+    for cfg in expand_grid(spec(x=xs)):
+        cat.add(cfg, run_folder_name(cfg))
+    ids = {r["x"]: r["id"] for r in cat.rows()}
+    for x, outcome in ((0.1, "merging"), (0.5, "merging"), (0.7, "passing"), (0.9, "passing")):
+        cat.mark_running(ids[x], "w")
+        cat.mark_done(ids[x], {"outcome": outcome})
+    order = [r["x"] for r in cat.todo()]
+    # 0.6 alone lies between runs of different outcome (0.5 merging, 0.7 passing); the rest
+    # follow coarse-first (ranks of 0.3, 0.2, 0.4, 0.8 in the 9-point grid: 3, 5, 6, 8)
+    assert order == [0.6, 0.3, 0.2, 0.4, 0.8]
+    cat.mark_running(ids[0.3], "w")
+    cat.mark_done(ids[0.3], {"outcome": "passing"})  # a second boundary below it: 0.2 and 0.4 go first
+    assert [r["x"] for r in cat.todo()] == [0.2, 0.4, 0.6, 0.8]
+    cat.close()
+
+
+class _SynchronousExecutor:
+    """Runs one task at a time, in this process, with a made-up outcome: merging below x = 0.55."""
+
+    name, slots = "test executor", 1
+
+    def __init__(self):
+        self.order = []
+
+    def submit(self, cfg, folder):
+        from concurrent.futures import Future
+
+        self.order.append(cfg["x"])
+        fut = Future()
+        fut.set_result({"outcome": "merging" if cfg["x"] < 0.55 else "passing"})
+        return fut
+
+    def wait(self, futures):
+        return list(futures)
+
+
+def test_a_sweep_asks_the_queue_again_after_every_result(tmp_path):
+    from protoimpact.sweep.catalog import Catalog
+    from protoimpact.sweep.plan import expand_grid, run_folder_name
+    from protoimpact.sweep.runner import SweepFolder, _execute_pending
+
+    sf = SweepFolder(tmp_path)
+    sf.runs.mkdir()
+    cat = Catalog(sf.catalog)
+    for cfg in expand_grid(spec(x=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9))):
+        cat.add(cfg, run_folder_name(cfg))
+    executor = _SynchronousExecutor()
+    _execute_pending(cat, sf, executor, lambda msg: None, progress=False)
+    # ends, middle, then 0.7 (coarse-first), which finds the boundary in 0.5–0.7: 0.6 jumps the queue
+    assert executor.order == [0.1, 0.9, 0.5, 0.7, 0.6, 0.3, 0.2, 0.4, 0.8]
+    assert cat.counts() == {"done": 9}
+    cat.close()
+
+
 @pytest.fixture(scope="module")
 def local_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweeps") / "local"

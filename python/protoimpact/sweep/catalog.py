@@ -101,9 +101,12 @@ class Catalog:
         return self.db.execute("UPDATE runs SET status = 'pending', worker = NULL WHERE status = 'running'").rowcount
 
     def todo(self) -> list[sqlite3.Row]:
-        """Runs still to do: interrupted ones first (they have a checkpoint to go on from), then
-        refinement level by level, each level in coarse-first order of x within its group of
-        (γ, v∞, M_i/M_t) — see :func:`coarse_first`."""
+        """Runs still to do, in the order that teaches most soonest: interrupted ones first (they
+        have a checkpoint to go on from), then refinement level by level; within a level, the runs
+        that lie between two finished neighbours of different outcome (they move a phase boundary),
+        then the others, each in coarse-first order of x within its group of (γ, v∞, M_i/M_t) —
+        see :func:`coarse_first`.  A fresh sweep therefore starts coarse-first; a resumed one
+        sharpens the boundaries its finished runs have found before it fills in the phases."""
         rows = list(self.db.execute("SELECT * FROM runs ORDER BY gamma, vinf, mass_ratio, x"))
         rank: dict[str, int] = {}
         groups: dict[tuple, list[sqlite3.Row]] = {}
@@ -112,9 +115,10 @@ class Catalog:
         for members in groups.values():
             for position, index in enumerate(coarse_first(len(members))):
                 rank[members[index]["id"]] = position
+        on_boundary = _between_different_outcomes(rows)
         pending = [r for r in rows if r["status"] in ("pending", "failed")]
-        return sorted(pending, key=lambda r: (r["attempts"] == 0, r["depth"], rank[r["id"]],
-                                              r["gamma"], r["vinf"], r["mass_ratio"], r["x"]))
+        return sorted(pending, key=lambda r: (r["attempts"] == 0, r["depth"], r["id"] not in on_boundary,
+                                              rank[r["id"]], r["gamma"], r["vinf"], r["mass_ratio"], r["x"]))
 
     def mark_running(self, run_id: str, worker: str) -> None:
         self.db.execute("UPDATE runs SET status = 'running', worker = ?, started = ?, attempts = attempts + 1, "
@@ -156,3 +160,24 @@ class Catalog:
 
     def __iter__(self) -> Iterator[sqlite3.Row]:
         return iter(self.rows())
+
+
+def _between_different_outcomes(rows: list[sqlite3.Row]) -> set[str]:
+    """Ids of the unfinished runs whose nearest finished neighbours in x (same γ, v∞, M_i/M_t, any
+    depth) ended in different outcomes: the phase boundary lies somewhere among them."""
+    groups: dict[tuple, list[sqlite3.Row]] = {}
+    for r in rows:
+        groups.setdefault((r["gamma"], r["vinf"], r["mass_ratio"]), []).append(r)
+    found: set[str] = set()
+    for members in groups.values():
+        members.sort(key=lambda r: r["x"])
+        below = None  # the last finished run seen
+        waiting: list[sqlite3.Row] = []  # unfinished runs since then
+        for r in members:
+            if r["status"] != "done":
+                waiting.append(r)
+                continue
+            if below is not None and below["outcome"] != r["outcome"]:
+                found.update(w["id"] for w in waiting)
+            below, waiting = r, []
+    return found

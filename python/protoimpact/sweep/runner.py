@@ -242,6 +242,7 @@ class _LocalExecutor:
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
                                         initializer=_init_worker, initargs=(threads,))
         self.name = f"local pool ({workers} × {threads} thread(s))"
+        self.slots = workers  # runs handed out at a time, so the queue's order follows each result
 
     def submit(self, cfg: dict, folder: str):
         return self.pool.submit(execute_run, cfg, folder, self.threads)
@@ -271,6 +272,7 @@ class _DaskExecutor:
         except (OSError, TimeoutError) as exc:
             raise CatalogError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
         self.name = f"Dask scheduler {address}"
+        self.slots = None  # the whole queue at once: the scheduler spreads it over a cluster that may grow
 
     def submit(self, cfg: dict, folder: str):
         return self.client.submit(execute_run, cfg, folder, None, pure=False)
@@ -298,10 +300,14 @@ def _make_executor(workers: int | None, threads: int | None, scheduler: str | No
     return _LocalExecutor(workers, threads)
 
 
-def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool) -> None:
+def _next_runs(catalog: Catalog, sf: SweepFolder) -> list[Any]:
     # runs whose folder already exists first: finished ones (a run adopted from another sweep of
     # the same configuration) cost nothing, interrupted ones go on from their checkpoints
-    rows = sorted(catalog.todo(), key=lambda r: not (sf.runs / r["folder"] / "config.toml").exists())
+    return sorted(catalog.todo(), key=lambda r: not (sf.runs / r["folder"] / "config.toml").exists())
+
+
+def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool) -> None:
+    rows = _next_runs(catalog, sf)
     if not rows:
         return
     say(f"{len(rows)} run(s) to do on {executor.name}")
@@ -311,10 +317,22 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
 
         bar = tqdm(total=len(rows), unit="run", dynamic_ncols=True)
     futures: dict[Any, _Task] = {}
-    for row in rows:
-        folder = sf.runs / row["folder"]
-        catalog.mark_running(row["id"], executor.name)
-        futures[executor.submit(json.loads(row["config"]), str(folder))] = _Task(row["id"], folder)
+    handed_out: set[str] = set()  # a run that fails is retried by the next sweep, not in this pass
+
+    def hand_out() -> None:
+        # the queue is asked again after every result: a finished run can put the runs next to a
+        # phase boundary it has found at the head of the queue (Catalog.todo)
+        for row in _next_runs(catalog, sf):
+            if executor.slots is not None and len(futures) >= executor.slots:
+                return
+            if row["id"] in handed_out:
+                continue
+            handed_out.add(row["id"])
+            folder = sf.runs / row["folder"]
+            catalog.mark_running(row["id"], executor.name)
+            futures[executor.submit(json.loads(row["config"]), str(folder))] = _Task(row["id"], folder)
+
+    hand_out()
     try:
         while futures:
             for fut in executor.wait(futures.keys()):
@@ -332,6 +350,7 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
                 if bar is not None:
                     bar.update(1)
                     bar.set_postfix_str(", ".join(f"{k} {v}" for k, v in sorted(catalog.counts().items())))
+            hand_out()
     finally:
         if bar is not None:
             bar.close()
