@@ -43,3 +43,20 @@ def test_bad_samples_are_refused():
 
 def test_effective_radius_of_the_paper():
     assert effective_radius_factor(2.98) == pytest.approx(1.726, abs=1e-3)
+
+
+def test_nearest_rule_puts_a_jump_halfway_between_its_samples():
+    # m = 1 below x = 1, 0 above, sampled at 0.9 and 1.1: the jump lands at 1.0, so f₁ = f₂ = 1 exactly
+    x = [0.3, 0.6, 0.9, 1.1, 1.5]
+    m = [1, 1, 1, 0, 0]
+    assert cross_section_factors(x, m, rule="nearest") == pytest.approx((1.0, 1.0), abs=1e-12)
+    # the linear rule spreads the jump over [0.9, 1.1]: f₂ is the same, f₁ 0.81 + 0.19333… (worked by hand)
+    f1, f2 = cross_section_factors(x, m)
+    assert f2 == pytest.approx(1.0) and f1 == pytest.approx(0.81 + 0.58 / 3, abs=1e-12)
+    # a constant m (held down to x = 0) is integrated out to the last sample
+    assert cross_section_factors([0.2, 0.7, 1.3], [0.5] * 3, m_at_zero=None, rule="nearest") == pytest.approx((0.5 * 1.69, 0.5 * 1.3))
+
+
+def test_unknown_rule_is_refused():
+    with pytest.raises(ValueError, match="rule"):
+        cross_section_factors([0.1, 0.2], [1, 1], rule="simpson")

@@ -9,6 +9,11 @@ so the closest approach is not invented), and 0 beyond x_last (m = 0 beyond the 
 m falls linearly from m(x_last) to 0 over no width.  The integrals are exact for that interpolant
 (the x·m integrand is integrated analytically per segment), so a piecewise-linear m(x) — and a step
 sampled on both sides of its jump — integrates exactly.
+
+``rule="nearest"`` takes each sample's m on the cell between the midpoints to its neighbours (the
+first cell starting at x_first, the last ending at x_last): it puts every jump halfway between the
+two samples that straddle it.  The spread between the two rules is the sampling uncertainty of f₁,
+f₂ — the phase boundaries are jumps, and the paper does not say how it integrated its Fig. 8.
 """
 
 from __future__ import annotations
@@ -21,12 +26,15 @@ import numpy as np
 __all__ = ["cross_section_factors", "effective_radius_factor"]
 
 
-def cross_section_factors(x: Sequence[float], m: Sequence[float], *, m_at_zero: float | None = 1.0) -> tuple[float, float]:
-    """(f₁, f₂) for samples m(x) (see the module docstring for the rule).
+def cross_section_factors(x: Sequence[float], m: Sequence[float], *, m_at_zero: float | None = 1.0,
+                          rule: str = "linear") -> tuple[float, float]:
+    """(f₁, f₂) for samples m(x) (see the module docstring for the rules, "linear" or "nearest").
 
     ``m_at_zero``: the value of m on [0, x_first]; ``None`` uses m(x_first) there.
-    Raises ValueError for empty, unsorted, duplicated or non-finite samples, or x < 0.
+    Raises ValueError for empty, unsorted, duplicated or non-finite samples, x < 0, or an unknown rule.
     """
+    if rule not in ("linear", "nearest"):
+        raise ValueError(f"unknown integration rule {rule!r} (linear or nearest)")
     xs = np.asarray(x, dtype=float)
     ms = np.asarray(m, dtype=float)
     if xs.ndim != 1 or xs.shape != ms.shape or len(xs) == 0:
@@ -39,6 +47,11 @@ def cross_section_factors(x: Sequence[float], m: Sequence[float], *, m_at_zero: 
     # the inner interval [0, x_first] at constant m0
     f2 = m0 * xs[0]
     f1 = m0 * xs[0] ** 2  # 2 ∫ m0 x dx = m0 x²
+    if rule == "nearest":
+        edges = np.concatenate(([xs[0]], 0.5 * (xs[:-1] + xs[1:]), [xs[-1]]))
+        f2 += float(np.sum(ms * np.diff(edges)))
+        f1 += float(np.sum(ms * np.diff(edges**2)))  # 2 ∫ m x dx = m (b² − a²) on each cell
+        return f1, f2
     x0, x1 = xs[:-1], xs[1:]
     y0, y1 = ms[:-1], ms[1:]
     dx = x1 - x0
