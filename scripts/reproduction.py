@@ -225,6 +225,69 @@ def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def _paper_statements(sweep_rows: list[dict], f1_mb: float) -> list[str]:
+    """The paper's quantitative sentences about Figs. 8–10 and Table 3 (Sec. 3.3–3.4, conclusion 3),
+    each tested on our runs: those in the x range the sentence gives, else those whose outcome is
+    the phase it names."""
+    rows = [r for r in sweep_rows if r["status"] == "done"]
+    if not rows:
+        return []
+
+    def v(r: dict, key: str) -> float:
+        return float(r[key])
+
+    def in_x(lo: float, hi: float, *, open_hi: bool = False) -> list[dict]:
+        return [r for r in rows if lo <= float(r["x"]) and (float(r["x"]) < hi if open_hi else float(r["x"]) <= hi)]
+
+    def in_state(state: str) -> list[dict]:
+        return [r for r in rows if r["outcome"] == state]
+
+    checks = []  # (the paper's words, what we measured, holds or None)
+
+    def extreme(words, members, key, pick, holds):
+        if not members:
+            checks.append((words, "no run yet", None))
+            return
+        r = pick(members, key=lambda r: v(r, key))
+        label = "lowest" if pick is min else "highest"
+        checks.append((words, f"{key} {label} {v(r, key):.3f} at x = {float(r['x']):g} ({len(members)} run{'s' if len(members) != 1 else ''})",
+                       holds(v(r, key))))
+
+    extreme("phase I (x < 0.65): the central body receives more than 60 % of L_ini",
+            in_x(0.0, 0.65, open_hi=True), "L_m", min, lambda a: a > 0.6)
+    extreme("phase III (1.0 ≤ x ≤ 1.5): less than 20 % of L_ini is added to the central body",
+            in_x(1.0, 1.5), "L_m", max, lambda a: a < 0.2)
+    extreme("phase III: the impactor's mass is never distributed to bounded aggregates",
+            in_state("disruption escaping"), "M_b", max, lambda a: a < 0.01)
+    extreme("phase IV: almost all of the angular momentum goes to the bounded aggregates",
+            in_state("trapping"), "L_b", min, lambda a: a > 0.9)
+    extreme("phase V: almost all of it leaves with the escaping aggregates", in_state("passing"), "L_e", min,
+            lambda a: a > 0.9)
+    extreme("phase V: the largest aggregate loses orbital angular momentum (Fig. 10b) although it keeps its mass",
+            in_state("passing"), "largest_L_orb", max, lambda a: a < 0.99)
+    extreme("x > 1: the largest aggregate holds more than half of the impactor's mass (Fig. 10a)",
+            [r for r in rows if float(r["x"]) > 1.0], "largest_mass", min, lambda a: a > 0.5)
+    iii, iv = in_state("disruption escaping"), in_state("trapping")
+    if iii and iv:
+        lo_iii = min(v(r, "largest_l_spec") for r in iii)
+        hi_iv = max(v(r, "largest_l_spec") for r in iv)
+        checks.append(("Fig. 10c: the largest aggregate's specific angular momentum is larger in phase III "
+                       "than in phase IV", f"largest_l_spec: phase III lowest {lo_iii:.3f}, phase IV highest "
+                       f"{hi_iv:.3f}", lo_iii > hi_iv))
+    partial = [r for r in rows if 0.01 < v(r, "M_m") < 0.99]
+    less = sum(v(r, "L_m") < v(r, "M_m") for r in partial)
+    checks.append(("conclusion 3: angular momentum accumulates in the central body less effectively than mass",
+                   f"L_m < M_m in {less} of the {len(partial)} runs with 0.01 < M_m < 0.99", less == len(partial)))
+    checks.append(("Sec. 3.4: with M = M_m + M_b the effective radius grows by f = √f₁ = 1.7",
+                   f"√f₁ = {f1_mb ** 0.5:.2f}", abs(f1_mb ** 0.5 - 1.7) < 0.05))
+    lines = ["**The paper's statements on Figs. 8–10, tested on our runs** (\"never\" read as < 0.01, \"almost "
+             "all\" as > 0.9, \"loses\" as below 0.99, 1.7 as ± 0.05; where the paper gives no x range, a run's "
+             "phase is its outcome):", "", "| the paper | ours | holds |", "|---|---|---|"]
+    for words, ours, ok in checks:
+        lines.append(f"| {words} | {ours} | {'—' if ok is None else ('yes' if ok else '**no**')} |")
+    return lines + [""]
+
+
 def _sampling_sensitivity(sweep_rows: list[dict]) -> list[str]:
     """Table 3 from the same runs by other reasonable integrals: the jump at each boundary put
     halfway between the straddling samples, and the paper's 0.1 grid alone (its Fig. 8 spacing)."""
@@ -308,6 +371,7 @@ def render() -> str:
         for key, (f1, f2) in TABLE_3.items():
             lines.append(f"| {key} | {f1} | {t3[key]['f1']:.3f} | {f2} | {t3[key]['f2']:.3f} |")
         lines += ["", f"Integration rule: {data['integration_rule']}", ""]
+        lines += _paper_statements(sweep_rows, t3["M_m+M_b"]["f1"])
         lines += _sampling_sensitivity(sweep_rows)
         lines += _time_sensitivity(sweep_rows)
     else:

@@ -34,3 +34,24 @@ def test_paper_census_from_table_2(script):
     c = script._paper_census(0.60)
     assert (c["M_m"], c["M_b"], c["M_e"]) == pytest.approx((964 / 1200, 45 / 1200, 14 / 1200))
     assert sum(c.values()) == pytest.approx(1.0)
+
+
+def test_paper_statements_are_tested_on_the_runs_they_name(script):
+    def row(x, outcome, **values):
+        base = dict(M_m=0.0, M_b=0.0, M_e=0.0, L_m=0.0, L_b=0.0, L_e=0.0, largest_mass=0.0, largest_L_orb=0.0,
+                    largest_l_spec=0.0)
+        return {"x": str(x), "status": "done", "outcome": outcome, **{k: str(v) for k, v in {**base, **values}.items()}}
+
+    rows = [row(0.5, "merging", M_m=0.9, L_m=0.55),  # below 60 % of L_ini in phase I: the statement fails
+            row(0.7, "merging", M_m=0.7, L_m=0.5),  # outside the paper's x < 0.65: not counted
+            row(1.2, "disruption escaping", M_m=0.3, L_m=0.15, M_e=0.6, largest_mass=0.6, largest_l_spec=1.3),
+            row(1.7, "trapping", M_b=0.99, L_b=0.98, largest_mass=0.99, largest_l_spec=1.0)]
+    table = {line.split(" | ")[0].lstrip("| "): line for line in script._paper_statements(rows, f1_mb=2.89)
+             if line.startswith("| ") and not line.startswith("| the paper")}
+    phase_i = next(v for k, v in table.items() if k.startswith("phase I (x < 0.65)"))
+    assert "0.550 at x = 0.5 (1 run)" in phase_i and phase_i.endswith("| **no** |")
+    phase_iii = next(v for k, v in table.items() if k.startswith("phase III (1.0"))
+    assert phase_iii.endswith("| yes |")
+    assert next(v for k, v in table.items() if k.startswith("phase V: almost")).endswith("| — |")  # no run yet
+    assert next(v for k, v in table.items() if k.startswith("Fig. 10c")).endswith("| yes |")
+    assert next(v for k, v in table.items() if k.startswith("Sec. 3.4")).endswith("| yes |")  # √2.89 = 1.7
