@@ -24,12 +24,15 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import shutil
+import statistics
 import sqlite3
 from pathlib import Path
 
 from protoimpact import units
-from protoimpact.paper import IMPACTOR_PARTICLES, PHASE_BOUNDARIES, TABLE_2, TABLE_3
+from protoimpact.paper import IMPACTOR_PARTICLES, IV_V_BRACKET, PHASE_BOUNDARIES, TABLE_2, TABLE_3
+from protoimpact.polytrope import mass_radius_exponent
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "docs" / "reproduction"
@@ -195,8 +198,10 @@ def _at_a_glance(ours: dict) -> list[str]:
                      + (f"{a['n']} ({a['n_i']}), {_fmt(abs(a['a']))}, {a['e']:.3f}, {a['class']}" if a else "none")
                      + " |")
     return lines + ["", "Fractions of the impactor's mass; the paper's from the central body and the aggregates "
-                    "its Table 2 lists (the paper lists the largest only, so its M_b, M_e are lower bounds and "
-                    "its isolated column the remainder).  |a| in R_t, as the paper tabulates it.", ""]
+                    "its Table 2 lists.  Table 2 does not list every aggregate (the text counts seven at x = 0.6 "
+                    "where the table lists six, and six at 1.35 where it lists five), so the paper's M_b and M_e "
+                    "are lower bounds and its isolated column, the remainder, an upper bound.  |a| in R_t, as the "
+                    "paper tabulates it.", ""]
 
 
 def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
@@ -211,7 +216,8 @@ def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
     xs = sorted(final)
     if not xs:
         return []
-    changed = [f"{x:g} ({final[x]['outcome']} → {early[x]['outcome']})" for x in xs
+    changed = [f"{x:g} ({final[x]['outcome']} at 14.3 t_P, {early[x]['outcome']} at {EARLIER_ANALYSIS_TP:g} t_P)"
+               for x in xs
                if final[x]["outcome"] != early[x]["outcome"]]
     lines = [f"**Time of analysis.**  The same {len(xs)} runs analysed at {EARLIER_ANALYSIS_TP:g} t_P instead of "
              f"14.3 t_P: outcome different for " + (", ".join(changed) if changed else "none") + ".", "",
@@ -225,66 +231,123 @@ def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
-def _paper_statements(sweep_rows: list[dict], f1_mb: float) -> list[str]:
+def _paper_boundary(before: str, after: str) -> str:
+    """What the paper says about the boundary between two outcome states (Sec. 3.3)."""
+    i_ii, ii_iii, iii_iv = PHASE_BOUNDARIES
+    # R_i/R_t from the γ = 4 mass–radius relation R ∝ M^{(γ−2)/(3γ−4)} (SPEC §2), M_i/M_t = 0.06
+    r_t_over_sum = 1.0 / (1.0 + 0.06 ** mass_radius_exponent(4.0))
+    said = {("merging", "multiple impact"): f"{i_ii:g} (\"smaller than 0.65\"; also \"located at r_min = R_t\", "
+                                             f"x = R_t/(R_t + R_i) = {r_t_over_sum:.3f})",
+            ("multiple impact", "disruption escaping"): f"{ii_iii:g}",
+            ("disruption escaping", "trapping"): f"{iii_iv:g}",
+            ("trapping", "passing"): f"not in the text (Fig. 8 only); Table 2 has {IV_V_BRACKET[0]:g} trapping, "
+                                     f"{IV_V_BRACKET[1]:g} passing"}
+    return said.get((before, after), "—")
+
+
+#: per-run quantities the statements test, as the table names them
+_QUANTITY = {"M_m": "M_m/M_i", "M_b": "M_b/M_i", "M_e": "M_e/M_i", "L_m": "L_m/L_ini", "L_b": "L_b/L_ini",
+             "L_e": "L_e/L_ini", "L_m+L_e": "(L_m + L_e)/L_ini", "largest_mass": "largest aggregate's M/M_i",
+             "largest_L_orb": "largest aggregate's L_orb/L_ini",
+             "largest_l_spec": "largest aggregate's (L_orb/M)/(L_ini/M_i)"}
+
+
+def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: float) -> list[str]:
     """The paper's quantitative sentences about Figs. 8–10 and Table 3 (Sec. 3.3–3.4, conclusion 3),
-    each tested on our runs: those in the x range the sentence gives, else those whose outcome is
-    the phase it names."""
+    each tested on the runs of the x range the paper gives for that phase (Sec. 3.3: I below 0.65,
+    II 0.65–1.0, III 1.0–1.5), or, for IV and V, for which it gives none, on the runs with that
+    outcome.  f_m: Table 3 for M = M_m; f1_mb: f₁ for M = M_m + M_b."""
     rows = [r for r in sweep_rows if r["status"] == "done"]
     if not rows:
         return []
+    i_ii, ii_iii, iii_iv = PHASE_BOUNDARIES
 
     def v(r: dict, key: str) -> float:
-        return float(r[key])
+        return sum(float(r[k]) for k in key.split("+"))
 
-    def in_x(lo: float, hi: float, *, open_hi: bool = False) -> list[dict]:
-        return [r for r in rows if lo <= float(r["x"]) and (float(r["x"]) < hi if open_hi else float(r["x"]) <= hi)]
+    def x_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False):
+        label = (f"x < {hi:g}" if lo <= 0 else f"x > {lo:g}" if hi == math.inf
+                 else f"{lo:g} {'<' if lo_open else '≤'} x {'<' if hi_open else '≤'} {hi:g}")
+        chosen = [r for r in rows if (lo < float(r["x"]) if lo_open else lo <= float(r["x"]))
+                  and (float(r["x"]) < hi if hi_open else float(r["x"]) <= hi)]
+        return label, chosen
 
-    def in_state(state: str) -> list[dict]:
-        return [r for r in rows if r["outcome"] == state]
+    def outcome(state: str):
+        return f"outcome {state}", [r for r in rows if r["outcome"] == state]
 
-    checks = []  # (the paper's words, what we measured, holds or None)
+    phase_i = x_range(0.0, i_ii, hi_open=True)
+    phase_ii = x_range(i_ii, ii_iii, hi_open=True)
+    phase_iii = x_range(ii_iii, iii_iv)
+    phase_iv, phase_v = outcome("trapping"), outcome("passing")
+    with_aggregate = ("every run with an aggregate", [r for r in rows if v(r, "largest_mass") > 0])
+    checks = []  # (the paper's words, the runs, what we measured, holds or None)
 
-    def extreme(words, members, key, pick, holds):
+    def extreme(words: str, runs, key: str, pick, holds) -> None:
+        label, members = runs
         if not members:
-            checks.append((words, "no run yet", None))
+            checks.append((words, label, "no run yet", None))
             return
         r = pick(members, key=lambda r: v(r, key))
-        label = "lowest" if pick is min else "highest"
-        checks.append((words, f"{key} {label} {v(r, key):.3f} at x = {float(r['x']):g} ({len(members)} run{'s' if len(members) != 1 else ''})",
-                       holds(v(r, key))))
+        good = sum(holds(v(m, key)) for m in members)
+        checks.append((words, f"{label} ({len(members)} run{'s' if len(members) != 1 else ''})",
+                       f"{_QUANTITY[key]} {'lowest' if pick is min else 'highest'} {v(r, key):.3f} "
+                       f"(x = {float(r['x']):g}); holds in {good} of {len(members)}", holds(v(r, key))))
 
-    extreme("phase I (x < 0.65): the central body receives more than 60 % of L_ini",
-            in_x(0.0, 0.65, open_hi=True), "L_m", min, lambda a: a > 0.6)
-    extreme("phase III (1.0 ≤ x ≤ 1.5): less than 20 % of L_ini is added to the central body",
-            in_x(1.0, 1.5), "L_m", max, lambda a: a < 0.2)
-    extreme("phase III: the impactor's mass is never distributed to bounded aggregates",
-            in_state("disruption escaping"), "M_b", max, lambda a: a < 0.01)
-    extreme("phase IV: almost all of the angular momentum goes to the bounded aggregates",
-            in_state("trapping"), "L_b", min, lambda a: a > 0.9)
-    extreme("phase V: almost all of it leaves with the escaping aggregates", in_state("passing"), "L_e", min,
+    extreme("I: \"the central body receives more than 60% of the orbital angular momentum\"", phase_i, "L_m", min,
+            lambda a: a > 0.6)
+    extreme("I: \"the mass removed by the escaping aggregates is very small\"", phase_i, "M_e", max,
+            lambda a: a < 0.05)
+    extreme("II: \"a large amount of the impactor remains … as one large aggregate\" (read: more than half)",
+            phase_ii, "largest_mass", min, lambda a: a > 0.5)
+    extreme("III: \"less than 20% of the initial orbital angular momentum is added to the central body\"",
+            phase_iii, "L_m", max, lambda a: a < 0.2)
+    extreme("III: \"… and the rest is carried away from the system by the escaping aggregates\"", phase_iii,
+            "L_m+L_e", min, lambda a: a > 0.9)
+    extreme("III: \"the mass of the impactor is never distributed to the bounded aggregates\"", phase_iii, "M_b",
+            max, lambda a: a < 0.01)
+    extreme("III: the angular momentum of the largest aggregate \"does not decrease as much in comparison to the "
+            "decrease in the mass\" (Fig. 10b)", phase_iii, "largest_l_spec", min, lambda a: a > 1.0)
+    extreme("IV: \"characterized by a large fraction of bounded aggregates\"", phase_iv, "M_b", min,
+            lambda a: a > 0.5)
+    extreme("IV: \"almost all of the angular momentum is transferred to the bounded aggregates\"", phase_iv, "L_b",
+            min, lambda a: a > 0.9)
+    extreme("V: \"the impactor passes through the target and is ejected as is\"", phase_v, "largest_mass", min,
+            lambda a: a > 0.99)
+    extreme("V: almost all of the angular momentum is transferred to the escaping aggregates", phase_v, "L_e", min,
             lambda a: a > 0.9)
-    extreme("phase V: the largest aggregate loses orbital angular momentum (Fig. 10b) although it keeps its mass",
-            in_state("passing"), "largest_L_orb", max, lambda a: a < 0.99)
-    extreme("x > 1: the largest aggregate holds more than half of the impactor's mass (Fig. 10a)",
-            [r for r in rows if float(r["x"]) > 1.0], "largest_mass", min, lambda a: a > 0.5)
-    iii, iv = in_state("disruption escaping"), in_state("trapping")
+    extreme("V: \"even in the case when the impactor does not lose its mass … the largest aggregate loses its "
+            "angular momentum\" (Fig. 10b)", phase_v, "largest_L_orb", max, lambda a: a < 0.99)
+    extreme("Fig. 10b: the largest aggregate's orbital angular momentum \"is smaller than that of the impactor at "
+            "the initial state\"", with_aggregate, "largest_L_orb", max, lambda a: a < 1.0)
+    extreme("Fig. 10a: the largest aggregate is \"larger than half the mass of the impactor … for r_min > "
+            "R_t + R_i\"", x_range(1.0, math.inf, lo_open=True), "largest_mass", min, lambda a: a > 0.5)
+    iii, iv = phase_iii[1], phase_iv[1]
     if iii and iv:
-        lo_iii = min(v(r, "largest_l_spec") for r in iii)
-        hi_iv = max(v(r, "largest_l_spec") for r in iv)
-        checks.append(("Fig. 10c: the largest aggregate's specific angular momentum is larger in phase III "
-                       "than in phase IV", f"largest_l_spec: phase III lowest {lo_iii:.3f}, phase IV highest "
-                       f"{hi_iv:.3f}", lo_iii > hi_iv))
+        med_iii = statistics.median(v(r, "largest_l_spec") for r in iii)
+        med_iv = statistics.median(v(r, "largest_l_spec") for r in iv)
+        checks.append(("Fig. 10c: \"the specific angular momentum increases largely in phase III compared with "
+                       "phase IV\" (medians)", f"{phase_iii[0]}; {phase_iv[0]}",
+                       f"{_QUANTITY['largest_l_spec']}: median {med_iii:.3f} against {med_iv:.3f}", med_iii > med_iv))
     partial = [r for r in rows if 0.01 < v(r, "M_m") < 0.99]
     less = sum(v(r, "L_m") < v(r, "M_m") for r in partial)
-    checks.append(("conclusion 3: angular momentum accumulates in the central body less effectively than mass",
-                   f"L_m < M_m in {less} of the {len(partial)} runs with 0.01 < M_m < 0.99", less == len(partial)))
-    checks.append(("Sec. 3.4: with M = M_m + M_b the effective radius grows by f = √f₁ = 1.7",
-                   f"√f₁ = {f1_mb ** 0.5:.2f}", abs(f1_mb ** 0.5 - 1.7) < 0.05))
-    lines = ["**The paper's statements on Figs. 8–10, tested on our runs** (\"never\" read as < 0.01, \"almost "
-             "all\" as > 0.9, \"loses\" as below 0.99, 1.7 as ± 0.05; where the paper gives no x range, a run's "
-             "phase is its outcome):", "", "| the paper | ours | holds |", "|---|---|---|"]
-    for words, ours, ok in checks:
-        lines.append(f"| {words} | {ours} | {'—' if ok is None else ('yes' if ok else '**no**')} |")
+    checks.append(("conclusion 3: \"accumulation of the angular momentum to the central body is less effective "
+                   "than that of the mass\"", f"0.01 < M_m/M_i < 0.99 ({len(partial)} runs)",
+                   f"L_m/L_ini < M_m/M_i in {less} of them", less == len(partial)))
+    checks.append(("Sec. 3.4: for M = M_m \"both f₁ and f₂ are almost equal to 1\" (read: within 0.2, as the "
+                   "paper's 1.17 and 0.96 are)", "Table 3 above", f"f₁ = {f_m[0]:.3f}, f₂ = {f_m[1]:.3f}",
+                   max(abs(f_m[0] - 1), abs(f_m[1] - 1)) <= 0.2))
+    checks.append(("Sec. 3.4: for M = M_m + M_b \"the effective radius becomes large by a factor of f (= 1.7)\", "
+                   "f = √f₁ (read: ± 0.05)", "Table 3 above", f"√f₁ = {f1_mb ** 0.5:.2f}",
+                   abs(f1_mb ** 0.5 - 1.7) < 0.05))
+    lines = ["**The paper's statements on Figs. 8–10 and Table 3, tested on our runs.**  Runs of a phase: the "
+             "x range Sec. 3.3 gives (I, II, III), or the outcome (IV, V, for which it gives none).  How we read "
+             "the words, never stricter than the paper's own Table 2 allows (its x = 0.6 sends 0.012 M_i away "
+             "on escaping aggregates): \"very small\" < 0.05, \"never\" < 0.01, \"a large fraction\" > 0.5, "
+             "\"almost all\" > 0.9, \"loses\" below 0.99, \"as is\" above 0.99.  \"holds\" is the verdict on "
+             "the most extreme run.", "",
+             "| the paper | our runs | ours | holds |", "|---|---|---|---|"]
+    for words, runs, ours, ok in checks:
+        lines.append(f"| {words} | {runs} | {ours} | {'—' if ok is None else ('yes' if ok else '**no**')} |")
     return lines + [""]
 
 
@@ -323,7 +386,8 @@ def render() -> str:
     literal = _load("table2-count-h.json")
     lines += ["## At a glance", ""] + _at_a_glance(ours)
     lines += ["## Table 2 — the six cases (21,200 particles, γ = 4, M_i/M_t = 0.06, v∞ = 0, t = 14.3 t_P)", "",
-              "Ours: default settings (N_SPH = 32 counted within 2h).  Below each table, the same case with "
+              "Ours: default settings (N_SPH = 32 counted within 2h).  The paper tabulates |a|; ours is signed "
+              "(a < 0 for a hyperbola).  Below each table, the same case with "
               "eq. 5's n_SPH counted within h (the paper's words), and the state at every snapshot.", ""]
     for x, ((cn, cnt, cni), rows) in TABLE_2.items():
         key = f"{x:.2f}"
@@ -336,6 +400,8 @@ def render() -> str:
             lines += ["", "Counted within h: " + _case_summary(literal[key], aggregates=6)]
         if case and case.get("series"):
             lines += ["", "<details><summary>state at every snapshot (ours)</summary>", "",
+                      "At t = 0 the impactor is on its parabolic approach (e = 1, a unbounded), so its a and class "
+                      "there say nothing.", "",
                       "| t [t_P] | central n | n_t | n_i | aggregates | largest three: n (n_i) a e class | isolated |",
                       "|---|---|---|---|---|---|---|"]
             for rec in case["series"]:
@@ -362,16 +428,18 @@ def render() -> str:
     if grp:
         for name in sorted((OUT / "figures").glob("*.png")):
             lines.append(f"![{name.stem}](reproduction/figures/{name.name})")
-        lines += ["", "Phase boundaries (ours, ± half the final gap) against the paper's "
-                  + ", ".join(f"{b:g}" for b in PHASE_BOUNDARIES) + ":", ""]
+        lines += ["", "Phase boundaries: ours at the midpoint of the two runs either side of it, ± half their "
+                  "spacing; the paper's as its Sec. 3.3 states them.", "",
+                  "| boundary | ours | the paper |", "|---|---|---|"]
         for b in grp["boundaries"]:
-            lines.append(f"- x = {b['x']:.3f} ± {b['uncertainty']:.3f}: {b['from']} → {b['to']}")
+            lines.append(f"| {b['from']} → {b['to']} | {b['x']:.3f} ± {b['uncertainty']:.3f} | "
+                         f"{_paper_boundary(b['from'], b['to'])} |")
         t3 = grp["table3"]
         lines += ["", "| M | f₁ paper | f₁ ours | f₂ paper | f₂ ours |", "|---|---|---|---|---|"]
         for key, (f1, f2) in TABLE_3.items():
             lines.append(f"| {key} | {f1} | {t3[key]['f1']:.3f} | {f2} | {t3[key]['f2']:.3f} |")
         lines += ["", f"Integration rule: {data['integration_rule']}", ""]
-        lines += _paper_statements(sweep_rows, t3["M_m+M_b"]["f1"])
+        lines += _paper_statements(sweep_rows, (t3["M_m"]["f1"], t3["M_m"]["f2"]), t3["M_m+M_b"]["f1"])
         lines += _sampling_sensitivity(sweep_rows)
         lines += _time_sensitivity(sweep_rows)
     else:

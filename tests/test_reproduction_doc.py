@@ -43,15 +43,21 @@ def test_paper_statements_are_tested_on_the_runs_they_name(script):
         return {"x": str(x), "status": "done", "outcome": outcome, **{k: str(v) for k, v in {**base, **values}.items()}}
 
     rows = [row(0.5, "merging", M_m=0.9, L_m=0.55),  # below 60 % of L_ini in phase I: the statement fails
-            row(0.7, "merging", M_m=0.7, L_m=0.5),  # outside the paper's x < 0.65: not counted
-            row(1.2, "disruption escaping", M_m=0.3, L_m=0.15, M_e=0.6, largest_mass=0.6, largest_l_spec=1.3),
+            row(0.7, "merging", M_m=0.7, L_m=0.5),  # outside the paper's x < 0.65: not counted for phase I
+            row(1.2, "disruption escaping", M_m=0.3, L_m=0.15, M_e=0.6, L_e=0.8, largest_mass=0.6,
+                largest_l_spec=1.3),
             row(1.7, "trapping", M_b=0.99, L_b=0.98, largest_mass=0.99, largest_l_spec=1.0)]
-    table = {line.split(" | ")[0].lstrip("| "): line for line in script._paper_statements(rows, f1_mb=2.89)
-             if line.startswith("| ") and not line.startswith("| the paper")}
-    phase_i = next(v for k, v in table.items() if k.startswith("phase I (x < 0.65)"))
-    assert "0.550 at x = 0.5 (1 run)" in phase_i and phase_i.endswith("| **no** |")
-    phase_iii = next(v for k, v in table.items() if k.startswith("phase III (1.0"))
-    assert phase_iii.endswith("| yes |")
-    assert next(v for k, v in table.items() if k.startswith("phase V: almost")).endswith("| — |")  # no run yet
-    assert next(v for k, v in table.items() if k.startswith("Fig. 10c")).endswith("| yes |")
-    assert next(v for k, v in table.items() if k.startswith("Sec. 3.4")).endswith("| yes |")  # √2.89 = 1.7
+    lines = script._paper_statements(rows, f_m=(1.1, 0.97), f1_mb=2.89)
+    table = {line.split(" | ")[0].lstrip("| "): line for line in lines if line.startswith("| ")}
+
+    def verdict(prefix):
+        line = next(v for k, v in table.items() if k.startswith(prefix))
+        return line, line.rsplit(" | ", 1)[1].rstrip(" |")
+
+    line, ok = verdict('I: "the central body receives')
+    assert "lowest 0.550 (x = 0.5); holds in 0 of 1" in line and "x < 0.65 (1 run)" in line and ok == "**no**"
+    assert verdict('III: "less than 20%')[1] == "yes"
+    assert verdict("V: almost all")[1] == "—"  # no passing run yet
+    assert verdict("Fig. 10c")[1] == "yes"  # median 1.3 against 1.0
+    assert verdict("Sec. 3.4: for M = M_m + M_b")[1] == "yes"  # √2.89 = 1.7
+    assert verdict('Sec. 3.4: for M = M_m "both')[1] == "yes"

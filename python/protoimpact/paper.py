@@ -3,7 +3,7 @@ against (SPEC §9), in one place: Table 2, Table 3, the phase boundaries of Fig.
 
 from __future__ import annotations
 
-__all__ = ["TABLE_2", "TABLE_3", "PHASE_BOUNDARIES", "TABLE_2_CASES", "IMPACTOR_PARTICLES"]
+__all__ = ["TABLE_2", "TABLE_3", "PHASE_BOUNDARIES", "IV_V_BRACKET", "TABLE_2_CASES", "IMPACTOR_PARTICLES"]
 
 #: the impactor's share of the paper's 21,200 particles (Sec. 2.3: 20,000 + 1,200)
 IMPACTOR_PARTICLES = 1_200
@@ -29,5 +29,10 @@ TABLE_2_CASES = tuple(TABLE_2)
 #: Table 3: M → (f₁, f₂)
 TABLE_3 = {"M_m": (1.17, 0.96), "M_m+M_b": (2.98, 1.54)}
 
-#: approximate phase boundaries along x read from Fig. 8 / Sec. 3.3 (I|II, II|III, III|IV, IV|V)
-PHASE_BOUNDARIES = (0.65, 1.0, 1.5, 1.85)
+#: the phase boundaries along x that Sec. 3.3's text states (I|II, II|III, III|IV): "phase I (where
+#: r_min is smaller than 0.65(R_t + R_i))", "phase III (i.e., 1.0 ≤ r_min/(R_t + R_i) ≤ 1.5)".  The
+#: text gives no IV|V value (only Fig. 8 shows it); Table 2's cases bracket it: see IV_V_BRACKET.
+PHASE_BOUNDARIES = (0.65, 1.0, 1.5)
+
+#: the IV|V boundary lies between these x: 1.75 is trapping, 2.5 passing (Table 2)
+IV_V_BRACKET = (1.75, 2.5)
