@@ -421,8 +421,8 @@ def render() -> str:
         done = sorted(float(r["x"]) for r in sweep_rows if r["status"] == "done")
         todo = sorted(float(r["x"]) for r in sweep_rows if r["status"] != "done")
         lines += [f"Runs done: {len(done)} of {len(sweep_rows)} (x = {', '.join(f'{x:g}' for x in done)})"
-                  + (f"; still to run: x = {', '.join(f'{x:g}' for x in todo)} — the sweep resumes, and "
-                     "refinement runs are added at the phase boundaries once the grid is complete.  The figures, "
+                  + (f"; still to run: x = {', '.join(f'{x:g}' for x in todo)} — the sweep resumes; it runs "
+                     "first what moves a phase boundary, and refines a boundary once the grid brackets it.  The figures, "
                      "boundaries and Table 3 below are from the runs done so far: preliminary." if todo else "."),
                   ""]
     if grp:

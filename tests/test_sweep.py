@@ -154,6 +154,27 @@ def test_a_sweep_asks_the_queue_again_after_every_result(tmp_path):
     cat.close()
 
 
+def test_a_boundary_bracketed_at_the_grid_spacing_is_refined_at_once(tmp_path):
+    from protoimpact.sweep.catalog import Catalog
+    from protoimpact.sweep.plan import expand_grid, run_folder_name
+    from protoimpact.sweep.runner import SweepFolder, _add_refinement, _execute_pending
+
+    sf = SweepFolder(tmp_path)
+    sf.runs.mkdir()
+    cat = Catalog(sf.catalog)
+    s = spec(x=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9), refine_depth=1)
+    for cfg in expand_grid(s):
+        cat.add(cfg, run_folder_name(cfg))
+    executor = _SynchronousExecutor()
+    _execute_pending(cat, sf, executor, lambda msg: None, progress=False,
+                     refine=lambda: _add_refinement(cat, s, lambda msg: None))
+    # 0.6 (passing) next to 0.5 (merging) brackets the boundary at the grid spacing: its
+    # refinement 0.55 runs before the phases are filled in (0.3, 0.2, 0.4, 0.8)
+    assert executor.order == [0.1, 0.9, 0.5, 0.7, 0.6, 0.55, 0.3, 0.2, 0.4, 0.8]
+    assert cat.counts() == {"done": 10}
+    cat.close()
+
+
 @pytest.fixture(scope="module")
 def local_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweeps") / "local"

@@ -102,11 +102,12 @@ class Catalog:
 
     def todo(self) -> list[sqlite3.Row]:
         """Runs still to do, in the order that teaches most soonest: interrupted ones first (they
-        have a checkpoint to go on from), then refinement level by level; within a level, the runs
-        that lie between two finished neighbours of different outcome (they move a phase boundary),
-        then the others, each in coarse-first order of x within its group of (γ, v∞, M_i/M_t) —
-        see :func:`coarse_first`.  A fresh sweep therefore starts coarse-first; a resumed one
-        sharpens the boundaries its finished runs have found before it fills in the phases."""
+        have a checkpoint to go on from); then the runs that lie between two finished neighbours
+        of different outcome (they move a phase boundary: grid runs, then refinement runs level by
+        level); then the others, level by level.  Within each, coarse-first order of x within its
+        group of (γ, v∞, M_i/M_t) — see :func:`coarse_first`.  A fresh sweep therefore starts
+        coarse-first; then it sharpens the boundaries its finished runs have found before it fills
+        in the phases."""
         rows = list(self.db.execute("SELECT * FROM runs ORDER BY gamma, vinf, mass_ratio, x"))
         rank: dict[str, int] = {}
         groups: dict[tuple, list[sqlite3.Row]] = {}
@@ -117,7 +118,7 @@ class Catalog:
                 rank[members[index]["id"]] = position
         on_boundary = _between_different_outcomes(rows)
         pending = [r for r in rows if r["status"] in ("pending", "failed")]
-        return sorted(pending, key=lambda r: (r["attempts"] == 0, r["depth"], r["id"] not in on_boundary,
+        return sorted(pending, key=lambda r: (r["attempts"] == 0, r["id"] not in on_boundary, r["depth"],
                                               rank[r["id"]], r["gamma"], r["vinf"], r["mass_ratio"], r["x"]))
 
     def mark_running(self, run_id: str, worker: str) -> None:

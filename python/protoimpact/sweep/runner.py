@@ -135,6 +135,17 @@ def refinement_candidates(rows: list[Any], spec: SweepSpec) -> list[tuple[float,
     return out
 
 
+def _add_refinement(catalog: Catalog, spec: SweepSpec, say: Callable[[str], None]) -> int:
+    """Adds the refinement runs the finished runs ask for (see refinement_candidates); returns how many."""
+    new = 0
+    for x, q, v, g, depth in refinement_candidates(catalog.rows(), spec):
+        cfg = config_for(spec, x, q, v, g)
+        new += catalog.add(cfg, run_folder_name(cfg), origin="refine", depth=depth)
+    if new:
+        say(f"refinement: {new} new run(s) between x values of different outcome")
+    return new
+
+
 @dataclass
 class _Task:
     run_id: str
@@ -163,15 +174,11 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
             _prepare_bodies(catalog, say)
             executor = _make_executor(workers, threads, scheduler, spec.base.particles)
             try:
+                _add_refinement(catalog, spec, say)  # boundaries found by an earlier sweep
                 while True:
-                    _execute_pending(catalog, sf, executor, say, progress)
-                    new = 0
-                    for x, q, v, g, depth in refinement_candidates(catalog.rows(), spec):
-                        cfg = config_for(spec, x, q, v, g)
-                        new += catalog.add(cfg, run_folder_name(cfg), origin="refine", depth=depth)
-                    if not new:
+                    _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
+                    if not _add_refinement(catalog, spec, say):
                         break
-                    say(f"refinement: {new} new run(s) between x values of different outcome")
             except KeyboardInterrupt:
                 executor.interrupt()
                 raise
@@ -306,7 +313,10 @@ def _next_runs(catalog: Catalog, sf: SweepFolder) -> list[Any]:
     return sorted(catalog.todo(), key=lambda r: not (sf.runs / r["folder"] / "config.toml").exists())
 
 
-def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool) -> None:
+def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool,
+                     refine: Callable[[], int] = lambda: 0) -> None:
+    """Runs what the catalogue has to do.  ``refine`` is called after every result: a boundary
+    bracketed at the grid's spacing gets its refinement runs at once, not after the whole grid."""
     rows = _next_runs(catalog, sf)
     if not rows:
         return
@@ -322,6 +332,10 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
     def hand_out() -> None:
         # the queue is asked again after every result: a finished run can put the runs next to a
         # phase boundary it has found at the head of the queue (Catalog.todo)
+        added = refine()
+        if added and bar is not None:
+            bar.total += added
+            bar.refresh()
         for row in _next_runs(catalog, sf):
             if executor.slots is not None and len(futures) >= executor.slots:
                 return
