@@ -351,6 +351,32 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
     return lines + [""]
 
 
+def _implied_iv_v_boundary(sweep_rows: list[dict]) -> list[str]:
+    """Where the paper's Table 3 (M = M_m + M_b) puts the IV|V boundary if its m(x) below our last
+    trapping run were ours: m held at that run's value out to X, 0 beyond; X from f₁ and from f₂."""
+    from protoimpact.crosssection import cross_section_factors
+
+    rows = sorted((float(r["x"]), r) for r in sweep_rows if r["status"] == "done")
+    trapping = [x for x, r in rows if r["outcome"] == "trapping"]
+    if not trapping:
+        return []
+    x_iv = max(trapping)
+    xs = [x for x, _ in rows if x <= x_iv]
+    ms = [float(r["M_m"]) + float(r["M_b"]) for x, r in rows if x <= x_iv]
+    f1_in, f2_in = cross_section_factors(xs, ms)  # m = 0 beyond x_iv
+    m_iv = ms[-1]
+    paper_f1, paper_f2 = TABLE_3["M_m+M_b"]
+    x_from_f1 = math.sqrt(x_iv ** 2 + (paper_f1 - f1_in) / m_iv) if paper_f1 >= f1_in else None
+    x_from_f2 = x_iv + (paper_f2 - f2_in) / m_iv if paper_f2 >= f2_in else None
+    if x_from_f1 is None or x_from_f2 is None:
+        return [f"**What Table 3 implies.**  Our m = M_m + M_b up to x = {x_iv:g} already integrates to "
+                f"f₁ = {f1_in:.3f}, f₂ = {f2_in:.3f}, beyond the paper's {paper_f1:g}, {paper_f2:g}.", ""]
+    return [f"**What Table 3 implies.**  Our m = M_m + M_b up to our last trapping run (x = {x_iv:g}, m = "
+            f"{m_iv:.3f}) integrates to f₁ = {f1_in:.3f}, f₂ = {f2_in:.3f}.  Had the paper's m(x) below "
+            f"{x_iv:g} been ours, its f₁ = {paper_f1:g} would need m = {m_iv:.3f} out to x = {x_from_f1:.3f} and "
+            f"its f₂ = {paper_f2:g} out to x = {x_from_f2:.3f} (then 0): a IV|V boundary there.", ""]
+
+
 def _sampling_sensitivity(sweep_rows: list[dict]) -> list[str]:
     """Table 3 from the same runs by other reasonable integrals: the jump at each boundary put
     halfway between the straddling samples, and the paper's 0.1 grid alone (its Fig. 8 spacing)."""
@@ -441,6 +467,7 @@ def render() -> str:
         lines += ["", f"Integration rule: {data['integration_rule']}", ""]
         lines += _paper_statements(sweep_rows, (t3["M_m"]["f1"], t3["M_m"]["f2"]), t3["M_m+M_b"]["f1"])
         lines += _sampling_sensitivity(sweep_rows)
+        lines += _implied_iv_v_boundary(sweep_rows)
         lines += _time_sensitivity(sweep_rows)
     else:
         lines += ["Not run yet.", ""]

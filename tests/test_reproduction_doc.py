@@ -61,3 +61,13 @@ def test_paper_statements_are_tested_on_the_runs_they_name(script):
     assert verdict("Fig. 10c")[1] == "yes"  # median 1.3 against 1.0
     assert verdict("Sec. 3.4: for M = M_m + M_b")[1] == "yes"  # √2.89 = 1.7
     assert verdict('Sec. 3.4: for M = M_m "both')[1] == "yes"
+
+
+def test_implied_iv_v_boundary_inverts_table_3(script):
+    # m = 1 up to the last trapping run at x = 1: f₁ = f₂ = 1 there; the paper's 2.98 and 1.54 then
+    # need m = 1 out to √(1 + 1.98) and to 1 + 0.54
+    rows = [{"x": x, "status": "done", "outcome": o, "M_m": "1.0", "M_b": "0.0"}
+            for x, o in (("0.5", "merging"), ("1.0", "trapping"))]
+    rows.append({"x": "2.5", "status": "done", "outcome": "passing", "M_m": "0.0", "M_b": "0.0"})
+    text = " ".join(script._implied_iv_v_boundary(rows))
+    assert f"out to x = {(1 + 1.98) ** 0.5:.3f}" in text and "out to x = 1.540" in text
