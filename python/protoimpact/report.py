@@ -13,6 +13,7 @@ from typing import Any
 
 from . import __version__
 from .crosssection import cross_section_factors, effective_radius_factor
+from .paper import IV_V_BRACKET
 from .plots import sweep_figures as sf
 from .sweep.catalog import RESULT_COLUMNS, Catalog
 
@@ -143,8 +144,9 @@ def _html(meta: dict[str, str], rows, results: dict[str, Any], figures) -> str:
                                 [(b["x"], b["uncertainty"], b["from"], b["to"]) for b in grp["boundaries"]]))
         paper_case = (grp["mass_ratio"], grp["vinf"], grp["gamma"]) == (0.06, 0.0, 4.0)
         if paper_case:
-            parts.append("<p>Paper (Fig. 8): boundaries near x ≈ " + ", ".join(f"{b:g}" for b in sf.PAPER_BOUNDARIES)
-                         + " (dotted lines in the figures).</p>")
+            parts.append("<p>Paper (Sec. 3.3): boundaries at x = " + ", ".join(f"{b:g}" for b in sf.PAPER_BOUNDARIES)
+                         + " (I|II, II|III, III|IV; dotted lines in the figures); IV|V is not in its text, "
+                         f"its Table 2 has {IV_V_BRACKET[0]:g} trapping and {IV_V_BRACKET[1]:g} passing.</p>")
         t3 = grp["table3"]
         if t3:
             rows3 = []
