@@ -14,12 +14,12 @@ from typing import Any
 from . import __version__
 from .crosssection import cross_section_factors, effective_radius_factor
 from .paper import IV_V_BRACKET
+from .paper import TABLE_3 as PAPER_TABLE_3
 from .plots import sweep_figures as sf
 from .sweep.catalog import RESULT_COLUMNS, Catalog
 
 __all__ = ["build_report", "PAPER_TABLE_3", "INTEGRATION_RULE"]
 
-from .paper import TABLE_3 as PAPER_TABLE_3
 INTEGRATION_RULE = ("m(x) piecewise linear between the sampled x, m = 1 on [0, x_min] and m = 0 beyond x_max; "
                     "f₁ = 2∫m x dx and f₂ = ∫m dx integrated exactly for that interpolant (SPEC §8).")
 SUMMARY_COLUMNS = ("x", "mass_ratio", "vinf", "gamma", "particles", "status", "outcome", *RESULT_COLUMNS,
