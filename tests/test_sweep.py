@@ -75,7 +75,7 @@ def test_paper_preset_is_the_reproduction_grid():
     assert PRESETS["paper"]["particles"] == 21_200 and PRESETS["paper"]["t_end"] == 14.3
 
 
-def test_catalogue_todo_order_interrupted_then_coarse_first(tmp_path):
+def test_catalogue_todo_order_resumable_then_coarse_first(tmp_path):
     from protoimpact.sweep.catalog import Catalog
     from protoimpact.sweep.plan import expand_grid, run_folder_name
 
@@ -85,8 +85,9 @@ def test_catalogue_todo_order_interrupted_then_coarse_first(tmp_path):
         cat.add(cfg, run_folder_name(cfg))
     rows = {(r["gamma"], r["x"]): r["id"] for r in cat.rows()}
     cat.mark_running(rows[(4.0, 0.6)], "w")  # interrupted: reset to pending, goes first
+    cat.mark_running(rows[(4.0, 0.7)], "w")  # queued, never started (no checkpoint): no priority
     cat.reset_stale()
-    order = [(r["gamma"], r["x"]) for r in cat.todo()]
+    order = [(r["gamma"], r["x"]) for r in cat.todo(resumable=lambda r: r["id"] == rows[(4.0, 0.6)])]
     assert order[0] == (4.0, 0.6)
     # then both groups' ends, then both middles, …
     assert order[1:7] == [(2.0, 0.1), (4.0, 0.1), (2.0, 0.9), (4.0, 0.9), (2.0, 0.5), (4.0, 0.5)]

@@ -14,6 +14,7 @@ import os
 import sqlite3
 import time
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any, Iterator
 
 from .. import __version__
@@ -100,14 +101,15 @@ class Catalog:
         """Rows left 'running' by a dead sweep go back to pending (call with the folder lock held)."""
         return self.db.execute("UPDATE runs SET status = 'pending', worker = NULL WHERE status = 'running'").rowcount
 
-    def todo(self) -> list[sqlite3.Row]:
-        """Runs still to do, in the order that teaches most soonest: interrupted ones first (they
-        have a checkpoint to go on from); then the runs that lie between two finished neighbours
-        of different outcome (they move a phase boundary: grid runs, then refinement runs level by
-        level); then the others, level by level.  Within each, coarse-first order of x within its
-        group of (γ, v∞, M_i/M_t) — see :func:`coarse_first`.  A fresh sweep therefore starts
-        coarse-first; then it sharpens the boundaries its finished runs have found before it fills
-        in the phases."""
+    def todo(self, resumable: Callable[[sqlite3.Row], bool] = lambda row: False) -> list[sqlite3.Row]:
+        """Runs still to do, in the order that teaches most soonest: first the runs that lie
+        between two finished neighbours of different outcome (they move a phase boundary), then
+        the others; each of those level by level (grid, then refinement), runs that can go on from
+        what an earlier attempt left (``resumable``: a checkpoint) first, then in coarse-first order
+        of x within its group of (γ, v∞, M_i/M_t) — see :func:`coarse_first`.  A fresh sweep
+        therefore starts coarse-first; then it sharpens the boundaries its finished runs have found
+        before it fills in the phases.  (The attempt count is no guide to a checkpoint: sweeps
+        used to count an attempt for every run they queued.)"""
         rows = list(self.db.execute("SELECT * FROM runs ORDER BY gamma, vinf, mass_ratio, x"))
         rank: dict[str, int] = {}
         groups: dict[tuple, list[sqlite3.Row]] = {}
@@ -118,7 +120,7 @@ class Catalog:
                 rank[members[index]["id"]] = position
         on_boundary = _between_different_outcomes(rows)
         pending = [r for r in rows if r["status"] in ("pending", "failed")]
-        return sorted(pending, key=lambda r: (r["attempts"] == 0, r["id"] not in on_boundary, r["depth"],
+        return sorted(pending, key=lambda r: (r["id"] not in on_boundary, r["depth"], not resumable(r),
                                               rank[r["id"]], r["gamma"], r["vinf"], r["mass_ratio"], r["x"]))
 
     def mark_running(self, run_id: str, worker: str) -> None:

@@ -308,9 +308,9 @@ def _make_executor(workers: int | None, threads: int | None, scheduler: str | No
 
 
 def _next_runs(catalog: Catalog, sf: SweepFolder) -> list[Any]:
-    # runs whose folder already exists first: finished ones (a run adopted from another sweep of
-    # the same configuration) cost nothing, interrupted ones go on from their checkpoints
-    return sorted(catalog.todo(), key=lambda r: not (sf.runs / r["folder"] / "config.toml").exists())
+    # a run whose folder exists goes on from what is there (a checkpoint, or a finished run adopted
+    # from another sweep of the same configuration): first among runs of the same priority
+    return catalog.todo(resumable=lambda r: (sf.runs / r["folder"] / "config.toml").exists())
 
 
 def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool,
