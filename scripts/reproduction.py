@@ -31,6 +31,7 @@ import sqlite3
 from pathlib import Path
 
 from protoimpact import units
+from protoimpact.crosssection import cross_section_factors
 from protoimpact.paper import IMPACTOR_PARTICLES, IV_V_BRACKET, PHASE_BOUNDARIES, TABLE_2, TABLE_3
 from protoimpact.polytrope import mass_radius_exponent
 
@@ -204,10 +205,13 @@ def _at_a_glance(ours: dict) -> list[str]:
                     "paper tabulates it.", ""]
 
 
+def _value(row: dict, key: str) -> float:
+    """A catalogue row's quantity, or the sum that ``key`` names ("M_m+M_b")."""
+    return sum(float(row[k]) for k in key.split("+"))
+
+
 def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
     """The sweep analysed at EARLIER_ANALYSIS_TP beside 14.3 t_P: outcomes that differ, Table 3."""
-    from protoimpact.crosssection import cross_section_factors
-
     path = OUT / "sweep-t12.csv"
     if not path.exists():
         return []
@@ -224,9 +228,7 @@ def _time_sensitivity(sweep_rows: list[dict]) -> list[str]:
              f"| M | f₁ at 14.3 t_P | f₁ at {EARLIER_ANALYSIS_TP:g} t_P | f₂ at 14.3 t_P | "
              f"f₂ at {EARLIER_ANALYSIS_TP:g} t_P |", "|---|---|---|---|---|"]
     for key in ("M_m", "M_m+M_b"):
-        parts = key.split("+")
-        f_final, f_early = (cross_section_factors(xs, [sum(float(rows[x][k]) for k in parts) for x in xs])
-                            for rows in (final, early))
+        f_final, f_early = (cross_section_factors(xs, [_value(rows[x], key) for x in xs]) for rows in (final, early))
         lines.append(f"| {key} | {f_final[0]:.3f} | {f_early[0]:.3f} | {f_final[1]:.3f} | {f_early[1]:.3f} |")
     return lines + [""]
 
@@ -262,9 +264,6 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
         return []
     i_ii, ii_iii, iii_iv = PHASE_BOUNDARIES
 
-    def v(r: dict, key: str) -> float:
-        return sum(float(r[k]) for k in key.split("+"))
-
     def x_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False):
         label = (f"x < {hi:g}" if lo <= 0 else f"x > {lo:g}" if hi == math.inf
                  else f"{lo:g} {'<' if lo_open else '≤'} x {'<' if hi_open else '≤'} {hi:g}")
@@ -279,7 +278,7 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
     phase_ii = x_range(i_ii, ii_iii, hi_open=True)
     phase_iii = x_range(ii_iii, iii_iv)
     phase_iv, phase_v = outcome("trapping"), outcome("passing")
-    with_aggregate = ("every run with an aggregate", [r for r in rows if v(r, "largest_mass") > 0])
+    with_aggregate = ("every run with an aggregate", [r for r in rows if _value(r, "largest_mass") > 0])
     checks = []  # (the paper's words, the runs, what we measured, holds or None)
 
     def extreme(words: str, runs, key: str, pick, holds) -> None:
@@ -287,11 +286,11 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
         if not members:
             checks.append((words, label, "no run yet", None))
             return
-        r = pick(members, key=lambda r: v(r, key))
-        good = sum(holds(v(m, key)) for m in members)
+        r = pick(members, key=lambda r: _value(r, key))
+        good = sum(holds(_value(m, key)) for m in members)
         checks.append((words, f"{label} ({len(members)} run{'s' if len(members) != 1 else ''})",
-                       f"{_QUANTITY[key]} {'lowest' if pick is min else 'highest'} {v(r, key):.3f} "
-                       f"(x = {float(r['x']):g}); holds in {good} of {len(members)}", holds(v(r, key))))
+                       f"{_QUANTITY[key]} {'lowest' if pick is min else 'highest'} {_value(r, key):.3f} "
+                       f"(x = {float(r['x']):g}); holds in {good} of {len(members)}", holds(_value(r, key))))
 
     extreme("I: \"the central body receives more than 60% of the orbital angular momentum\"", phase_i, "L_m", min,
             lambda a: a > 0.6)
@@ -323,13 +322,13 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
             "R_t + R_i\"", x_range(1.0, math.inf, lo_open=True), "largest_mass", min, lambda a: a > 0.5)
     iii, iv = phase_iii[1], phase_iv[1]
     if iii and iv:
-        med_iii = statistics.median(v(r, "largest_l_spec") for r in iii)
-        med_iv = statistics.median(v(r, "largest_l_spec") for r in iv)
+        med_iii = statistics.median(_value(r, "largest_l_spec") for r in iii)
+        med_iv = statistics.median(_value(r, "largest_l_spec") for r in iv)
         checks.append(("Fig. 10c: \"the specific angular momentum increases largely in phase III compared with "
                        "phase IV\" (medians)", f"{phase_iii[0]}; {phase_iv[0]}",
                        f"{_QUANTITY['largest_l_spec']}: median {med_iii:.3f} against {med_iv:.3f}", med_iii > med_iv))
-    partial = [r for r in rows if 0.01 < v(r, "M_m") < 0.99]
-    less = sum(v(r, "L_m") < v(r, "M_m") for r in partial)
+    partial = [r for r in rows if 0.01 < _value(r, "M_m") < 0.99]
+    less = sum(_value(r, "L_m") < _value(r, "M_m") for r in partial)
     checks.append(("conclusion 3: \"accumulation of the angular momentum to the central body is less effective "
                    "than that of the mass\"", f"0.01 < M_m/M_i < 0.99 ({len(partial)} runs)",
                    f"L_m/L_ini < M_m/M_i in {less} of them", less == len(partial)))
@@ -354,15 +353,13 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
 def _implied_iv_v_boundary(sweep_rows: list[dict]) -> list[str]:
     """Where the paper's Table 3 (M = M_m + M_b) puts the IV|V boundary if its m(x) below our last
     trapping run were ours: m held at that run's value out to X, 0 beyond; X from f₁ and from f₂."""
-    from protoimpact.crosssection import cross_section_factors
-
     rows = sorted((float(r["x"]), r) for r in sweep_rows if r["status"] == "done")
     trapping = [x for x, r in rows if r["outcome"] == "trapping"]
     if not trapping:
         return []
     x_iv = max(trapping)
     xs = [x for x, _ in rows if x <= x_iv]
-    ms = [float(r["M_m"]) + float(r["M_b"]) for x, r in rows if x <= x_iv]
+    ms = [_value(r, "M_m+M_b") for x, r in rows if x <= x_iv]
     f1_in, f2_in = cross_section_factors(xs, ms)  # m = 0 beyond x_iv
     m_iv = ms[-1]
     paper_f1, paper_f2 = TABLE_3["M_m+M_b"]
@@ -380,7 +377,6 @@ def _implied_iv_v_boundary(sweep_rows: list[dict]) -> list[str]:
 def _sampling_sensitivity(sweep_rows: list[dict]) -> list[str]:
     """Table 3 from the same runs by other reasonable integrals: the jump at each boundary put
     halfway between the straddling samples, and the paper's 0.1 grid alone (its Fig. 8 spacing)."""
-    from protoimpact.crosssection import cross_section_factors
     from protoimpact.sweep.plan import PAPER_X
 
     rows = {float(r["x"]): r for r in sweep_rows if r["status"] == "done"}
@@ -396,9 +392,8 @@ def _sampling_sensitivity(sweep_rows: list[dict]) -> list[str]:
              "|---|---|---|---|---|"]
     for label, xs, rule in variants:
         cells = []
-        for parts in (("M_m",), ("M_m", "M_b")):
-            cells += [f"{f:.3f}" for f in cross_section_factors(xs, [sum(float(rows[x][k]) for k in parts)
-                                                                      for x in xs], rule=rule)]
+        for key in ("M_m", "M_m+M_b"):
+            cells += [f"{f:.3f}" for f in cross_section_factors(xs, [_value(rows[x], key) for x in xs], rule=rule)]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     lines.append("| the paper | " + " | ".join(f"{f:g}" for key in ("M_m", "M_m+M_b") for f in TABLE_3[key]) + " |")
     return lines + [""]

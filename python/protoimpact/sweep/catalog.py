@@ -13,8 +13,8 @@ import json
 import os
 import sqlite3
 import time
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Iterator
 
 from .. import __version__

@@ -174,11 +174,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
             _prepare_bodies(catalog, say)
             executor = _make_executor(workers, threads, scheduler, spec.base.particles)
             try:
-                _add_refinement(catalog, spec, say)  # boundaries found by an earlier sweep
-                while True:
-                    _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
-                    if not _add_refinement(catalog, spec, say):
-                        break
+                _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
             except KeyboardInterrupt:
                 executor.interrupt()
                 raise
@@ -315,8 +311,10 @@ def _next_runs(catalog: Catalog, sf: SweepFolder) -> list[Any]:
 
 def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[[str], None], progress: bool,
                      refine: Callable[[], int] = lambda: 0) -> None:
-    """Runs what the catalogue has to do.  ``refine`` is called after every result: a boundary
-    bracketed at the grid's spacing gets its refinement runs at once, not after the whole grid."""
+    """Runs what the catalogue has to do.  ``refine`` adds refinement runs: called first (for the
+    boundaries an earlier sweep found) and after every result, so a boundary bracketed at the
+    grid's spacing gets its refinement runs at once, not after the whole grid."""
+    refine()
     rows = _next_runs(catalog, sf)
     if not rows:
         return
@@ -332,10 +330,6 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
     def hand_out() -> None:
         # the queue is asked again after every result: a finished run can put the runs next to a
         # phase boundary it has found at the head of the queue (Catalog.todo)
-        added = refine()
-        if added and bar is not None:
-            bar.total += added
-            bar.refresh()
         for row in _next_runs(catalog, sf):
             if executor.slots is not None and len(futures) >= executor.slots:
                 return
@@ -364,6 +358,10 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
                 if bar is not None:
                     bar.update(1)
                     bar.set_postfix_str(", ".join(f"{k} {v}" for k, v in sorted(catalog.counts().items())))
+            added = refine()
+            if added and bar is not None:
+                bar.total += added
+                bar.refresh()
             hand_out()
     finally:
         if bar is not None:
