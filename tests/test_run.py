@@ -340,3 +340,17 @@ def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tm
         sa, sb = read_snapshot(a), read_snapshot(b)
         for key in ("positions", "velocities", "h", "density", "pressure", "acc_hydro"):
             np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")
+
+
+def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_path, monkeypatch):
+    # Python drops an exception raised inside a weakref/__del__ callback; a signal handled there
+    # leaves only the flag, and the run loop must act on it at its next step
+    import protoimpact.stopping as stopping
+
+    cfg = small()
+    monkeypatch.setattr(stopping, "_requested", True)
+    with pytest.raises(KeyboardInterrupt):
+        start_run(cfg, tmp_path / "run", quiet=True)
+    folder = RunFolder(tmp_path / "run")
+    assert folder.read_info()["status"] == "interrupted"
+    assert folder.checkpoint.exists()

@@ -384,7 +384,7 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    from .sweep.runner import stop_cleanly_on_signals
+    from .stopping import stop_cleanly_on_signals
 
     stop_cleanly_on_signals()  # kill / a batch system's SIGTERM: checkpoint and stop like Ctrl-C
     try:

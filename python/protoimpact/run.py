@@ -44,6 +44,7 @@ from .engine import Simulation, num_threads
 from .polytrope import Polytrope
 from .snapshot import Snapshot, atomic_path, write_snapshot
 from .state_file import read_state, state_problem, write_state
+from .stopping import stop_requested
 
 __all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "snapshot_times",
            "build_initial_conditions", "HISTORY_COLUMNS"]
@@ -447,6 +448,8 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         at_snapshot = False
 
     def on_step(s: Simulation) -> bool:
+        if stop_requested():  # a signal whose KeyboardInterrupt Python dropped (see protoimpact.stopping)
+            raise KeyboardInterrupt("stop requested")
         record_history(s)
         if time.monotonic() - last_checkpoint > config.checkpoint_every:
             save_checkpoint(index)

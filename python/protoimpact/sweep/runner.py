@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import from_dict
+from ..stopping import stop_cleanly_on_signals, stop_requested
 from .catalog import Catalog, CatalogError
 from .plan import SweepSpec, config_for, expand_grid, run_folder_name
 
@@ -60,7 +61,7 @@ def summarise(folder: Path) -> dict[str, Any]:
 def execute_run(config: dict[str, Any], folder: str, threads: int | None = None) -> dict[str, Any]:
     """Runs (or resumes) one run of a sweep in ``folder`` and returns its summary.  Runs in a
     worker process; touches nothing but its own run folder (and the shared body cache)."""
-    if _stopping:  # the pool hands a worker its next queued task even after SIGTERM
+    if stop_requested():  # the pool hands a worker its next queued task even after SIGTERM
         raise KeyboardInterrupt("the sweep is stopping: run not started")
     if threads:
         os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
@@ -79,27 +80,6 @@ def _init_worker(threads: int) -> None:
     os.environ["RAYON_NUM_THREADS"] = str(threads)
     stop_cleanly_on_signals()  # SIGTERM from the sweep (or a batch system): checkpoint, then stop
     _die_with_parent()
-
-
-_stopping = False  # set in a worker by SIGTERM: it must not start the runs still queued to it
-
-
-def _raise_interrupt(signum, frame):
-    global _stopping
-    _stopping = True
-    raise KeyboardInterrupt(f"signal {signum}")
-
-
-def stop_cleanly_on_signals() -> None:
-    """SIGTERM (what batch systems send at the end of an allocation, and ``kill``) and SIGINT
-    (even where a background shell set it to be ignored) raise KeyboardInterrupt, the path on
-    which a run writes its checkpoint and status before it stops."""
-    import signal
-    import threading
-
-    if threading.current_thread() is threading.main_thread():  # (signal handlers live there only)
-        signal.signal(signal.SIGTERM, _raise_interrupt)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _die_with_parent() -> None:

@@ -1,0 +1,35 @@
+"""Stopping cleanly on SIGTERM and SIGINT (a batch system's end of allocation, ``kill``, Ctrl-C).
+
+The handler raises KeyboardInterrupt, the path on which a run writes its checkpoint and status
+before it stops, and it also remembers the request: Python drops an exception raised while it runs
+a weakref or ``__del__`` callback, so a signal that lands there would otherwise be lost and the run
+would go on.  The run loop asks :func:`stop_requested` after every step.
+"""
+
+from __future__ import annotations
+
+__all__ = ["stop_cleanly_on_signals", "stop_requested"]
+
+_requested = False
+
+
+def stop_requested() -> bool:
+    """Whether SIGTERM or SIGINT has arrived since :func:`stop_cleanly_on_signals`."""
+    return _requested
+
+
+def _raise_interrupt(signum, frame):
+    global _requested
+    _requested = True
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def stop_cleanly_on_signals() -> None:
+    """SIGTERM and SIGINT (even where a background shell set it to be ignored) raise
+    KeyboardInterrupt and set :func:`stop_requested`."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():  # (signal handlers live there only)
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+        signal.signal(signal.SIGINT, _raise_interrupt)
