@@ -15,6 +15,9 @@ reported as far as it got):
 1. collect: from the sweep folders that exist, the small result files are written to
    docs/reproduction/ (JSON, CSV, figures) — these are committed, snapshots are not; every
    snapshot of the Table 2 runs is analysed, so that the time of analysis can be discussed;
+   a run whose folder is not here (a fresh checkout: the sweep adopted it from the committed
+   summary, ``protoimpact sweep --preset paper --out sweeps/paper-x --adopt
+   docs/reproduction/sweep.csv``) keeps the record committed for it;
 2. render: docs/reproduction.md is written from the committed files alone, with
    docs/reproduction/notes.md (our findings on each difference) included.
 """
@@ -28,6 +31,7 @@ import math
 import shutil
 import statistics
 import sqlite3
+from collections.abc import Callable
 from pathlib import Path
 
 from protoimpact import units
@@ -39,12 +43,32 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "docs" / "reproduction"
 
 
-def _done_runs(sweep: Path) -> list[dict]:
+def _done_runs(sweep: Path, with_folder: bool = True) -> list[dict]:
+    """The finished runs of a sweep; with ``with_folder``, only those whose run folder is here
+    (a run adopted from a committed summary, ``protoimpact sweep --adopt``, has none)."""
     db = sqlite3.connect(sweep / "catalog.sqlite")
     db.row_factory = sqlite3.Row
     rows = [dict(r) for r in db.execute("SELECT * FROM runs WHERE status = 'done' ORDER BY particles, x")]
     db.close()
-    return rows
+    return [r for r in rows if not with_folder or (sweep / "runs" / r["folder"]).is_dir()]
+
+
+def _committed_csv(name: str, key: Callable[[dict], tuple]) -> dict[tuple, dict]:
+    """The rows of a committed docs/reproduction CSV by key: the records of runs whose folders
+    are not here are kept, those analysed again replace theirs."""
+    path = OUT / name
+    if not path.exists():
+        return {}
+    with open(path, newline="") as f:
+        return {key(r): r for r in csv.DictReader(f)}
+
+
+def _write_csv(name: str, columns: list[str], rows: dict[tuple, dict]) -> None:
+    with open(OUT / name, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, lineterminator="\n")
+        w.writeheader()
+        for k in sorted(rows):
+            w.writerow({c: rows[k][c] for c in columns})
 
 
 def _case_record(analysis: dict) -> dict:
@@ -64,7 +88,8 @@ def collect_cases(sweep: Path, name: str, time_series: bool) -> None:
     snapshot is analysed too (the state of each case at 0, 1, …, 14.3 t_P)."""
     from protoimpact.analysis import analyze_file
 
-    cases = {}
+    path = OUT / f"{name}.json"
+    cases = json.loads(path.read_text()) if path.exists() else {}  # kept for runs whose folder is not here
     for row in _done_runs(sweep):
         if not any(abs(row["x"] - x) < 1e-9 for x in TABLE_2) or row["particles"] != 21_200:
             continue
@@ -79,7 +104,7 @@ def collect_cases(sweep: Path, name: str, time_series: bool) -> None:
                 rec["aggregates"] = rec["aggregates"][:3]
                 case["series"].append(rec)
         cases[f"{row['x']:.2f}"] = case
-    (OUT / f"{name}.json").write_text(json.dumps(cases, indent=1) + "\n")
+    path.write_text(json.dumps(dict(sorted(cases.items(), key=lambda kv: float(kv[0]))), indent=1) + "\n")
 
 
 def collect_sweep(sweep: Path) -> None:
@@ -102,31 +127,29 @@ def collect_time_sensitivity(sweep: Path) -> None:
     from protoimpact.config import from_dict
     from protoimpact.run import RunFolder, snapshot_times
 
-    with open(OUT / "sweep-t12.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["x", "time_tP", "outcome", "M_m", "M_b", "M_e", "M_iso"])
-        for row in _done_runs(sweep):
-            times = snapshot_times(from_dict(json.loads(row["config"]), "sweep run"))
-            if EARLIER_ANALYSIS_TP not in times:
-                continue
-            a = analyze_file(RunFolder(sweep / "runs" / row["folder"]).snapshot(times.index(EARLIER_ANALYSIS_TP)))
-            r = a["redistribution"]
-            w.writerow([row["x"], round(a["time"] / units.T_P, 6), a["outcome"]]
-                       + [r[k] for k in ("M_m", "M_b", "M_e", "M_iso")])
+    columns = ["x", "time_tP", "outcome", "M_m", "M_b", "M_e", "M_iso"]
+    rows = _committed_csv("sweep-t12.csv", key=lambda r: (float(r["x"]),))
+    for row in _done_runs(sweep):
+        times = snapshot_times(from_dict(json.loads(row["config"]), "sweep run"))
+        if EARLIER_ANALYSIS_TP not in times:
+            continue
+        a = analyze_file(RunFolder(sweep / "runs" / row["folder"]).snapshot(times.index(EARLIER_ANALYSIS_TP)))
+        r = a["redistribution"]
+        rows[(row["x"],)] = dict(zip(columns, [row["x"], round(a["time"] / units.T_P, 6), a["outcome"]]
+                                     + [r[k] for k in ("M_m", "M_b", "M_e", "M_iso")]))
+    _write_csv("sweep-t12.csv", columns, rows)
 
 
 def collect_resolution(sweeps: list[Path]) -> None:
     """One sweep folder per particle number (N is a run option, not a grid axis):
     protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N."""
-    rows = [r for sweep in sweeps for r in _done_runs(sweep)]
-    if not rows:
-        return
-    with open(OUT / "resolution.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["particles", "x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass"])
-        for r in rows:
-            w.writerow([r[k] for k in ("particles", "x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e",
-                                       "largest_mass")])
+    columns = ["particles", "x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass"]
+    rows = _committed_csv("resolution.csv", key=lambda r: (int(r["particles"]), float(r["x"])))
+    for sweep in sweeps:
+        for r in _done_runs(sweep, with_folder=False):  # the catalogue holds these results
+            rows[(r["particles"], r["x"])] = r
+    if rows:
+        _write_csv("resolution.csv", columns, rows)
 
 
 def _fmt(v, spec=".3g"):

@@ -227,6 +227,80 @@ def test_a_finished_run_copied_into_another_sweep_is_adopted_not_rerun(local_swe
         assert (out / "runs" / r["folder"] / "run.json").read_text() == before[r["folder"]]
 
 
+def _bound_catalogue(tmp_path, s):
+    from protoimpact.sweep.catalog import Catalog
+    from protoimpact.sweep.plan import expand_grid, run_folder_name
+
+    catalog = Catalog(tmp_path / "catalog.sqlite")
+    catalog.bind(s.base_digest(), s.to_dict())
+    for cfg in expand_grid(s):
+        catalog.add(cfg, run_folder_name(cfg))
+    return catalog
+
+
+def test_a_sweep_adopts_the_finished_runs_of_a_summary_and_runs_nothing(local_sweep, tmp_path):
+    from protoimpact.report import build_report
+    from protoimpact.sweep.runner import reanalyse
+
+    summary = build_report(local_sweep)["summary"]
+    out = tmp_path / "from-summary"
+    messages = []
+    run_sweep(spec(x=(0.05, 2.5)), out, workers=1, threads=1, progress=False, log=messages.append,
+              adopt=[summary, summary])  # twice: the second finds them done
+    assert any("adopted 2 finished run(s)" in m for m in messages)
+    assert not any((out / "runs").iterdir())  # nothing ran
+    rows, ref = _catalogue(out), _catalogue(local_sweep)
+    for r, q in zip(rows, ref):
+        assert r["status"] == "done"
+        assert (r["folder"], r["outcome"], r["M_m"], r["L_m"], r["steps"]) == \
+            (q["folder"], q["outcome"], q["M_m"], q["L_m"], q["steps"])
+    assert json.loads((build_report(out)["results"]).read_text())["groups"][0]["phases"] == \
+        json.loads((local_sweep / "results.json").read_text())["groups"][0]["phases"]
+    assert reanalyse(out, log=messages.append) == 0 and "no run folder here" in messages[-1]
+
+
+def test_a_summary_of_other_run_options_is_not_adopted(local_sweep, tmp_path):
+    from protoimpact.report import build_report
+    from protoimpact.sweep.adopt import adopt_summary
+
+    other = SweepSpec(base=RunConfig(**{**BASE, "t_end": 7.0}), x=(0.05, 2.5))
+    catalog = _bound_catalogue(tmp_path, other)
+    messages = []
+    assert adopt_summary(catalog, other, build_report(local_sweep)["summary"], messages.append) == 0
+    assert catalog.counts() == {"pending": 2} and "2 row(s) there are runs with other options" in messages[0]
+
+
+@pytest.mark.parametrize("text, problem", [
+    (None, "no such summary file"),
+    ("x,outcome\n0.05,merging\n", r"not a sweep summary \(no column mass_ratio"),
+    ("\xff\xfe\x00garbage", "not a"),
+])
+def test_a_bad_summary_is_refused_by_name(tmp_path, text, problem):
+    from protoimpact.sweep.adopt import adopt_summary
+
+    s = spec(x=(0.05,))
+    path = tmp_path / "summary.csv"
+    if text is not None:
+        path.write_bytes(text.encode("latin-1"))
+    with pytest.raises(CatalogError, match=problem):
+        adopt_summary(_bound_catalogue(tmp_path, s), s, path)
+
+
+def test_a_summary_row_with_a_nan_result_is_refused(local_sweep, tmp_path):
+    from protoimpact.report import build_report
+    from protoimpact.sweep.adopt import adopt_summary
+
+    lines = build_report(local_sweep)["summary"].read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[1].split(",")
+    cells[header.index("M_m")] = "nan"
+    path = tmp_path / "summary.csv"
+    path.write_text("\n".join([lines[0], ",".join(cells)]) + "\n")
+    s = spec(x=(0.05, 2.5))
+    with pytest.raises(CatalogError, match="line 2: column M_m holds nan"):
+        adopt_summary(_bound_catalogue(tmp_path, s), s, path)
+
+
 def test_a_different_configuration_is_refused_and_nothing_touched(local_sweep):
     before = _catalogue(local_sweep)
     other = SweepSpec(base=RunConfig(**{**BASE, "particles": 1100}), x=(0.05,))

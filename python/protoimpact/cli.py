@@ -217,7 +217,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     spec = sweep_spec_from_args(args)
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     folder = run_sweep(spec, args.out, workers=args.workers, threads=args.threads, scheduler=args.scheduler,
-                       log=log, progress=not args.quiet)
+                       log=log, progress=not args.quiet, adopt=args.adopt)
     paths = build_report(folder.path)
     if not args.quiet:
         print(f"report: {paths['report']}", file=sys.stderr)
@@ -352,6 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=None, help="local processes (default: cores / threads)")
     sw.add_argument("--threads", type=int, default=None, help="engine threads per run (default: 1 below 10,000 particles, else all cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--adopt", metavar="CSV", action="append", default=[],
+                    help="another sweep's summary.csv: its finished runs of this sweep (same run options) count as "
+                         "done here, not run again (repeatable)")
     sw.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     sw.set_defaults(func=cmd_sweep)
 

@@ -127,7 +127,8 @@ class Catalog:
         self.db.execute("UPDATE runs SET status = 'running', worker = ?, started = ?, attempts = attempts + 1, "
                         "error = NULL WHERE id = ?", (worker, time.time(), run_id))
 
-    def mark_done(self, run_id: str, summary: dict[str, Any]) -> None:
+    def _finish(self, run_id: str, summary: dict[str, Any]) -> bool:
+        """Marks a run that is not done yet done, with its results, in one transaction."""
         values = [summary.get(c) for c in RESULT_COLUMNS]
         with self.db:
             self.db.execute("BEGIN IMMEDIATE")
@@ -137,8 +138,16 @@ class Catalog:
                 f"WHERE id = ? AND status != 'done'",
                 (time.time(), summary.get("wall_time_s"), summary.get("steps"), summary.get("outcome"), *values,
                  json.dumps(summary), run_id))
-            if cur.rowcount != 1:
-                raise CatalogError(f"run {run_id} is not in the catalogue or is already done")
+            return cur.rowcount == 1
+
+    def mark_done(self, run_id: str, summary: dict[str, Any]) -> None:
+        if not self._finish(run_id, summary):
+            raise CatalogError(f"run {run_id} is not in the catalogue or is already done")
+
+    def adopt(self, run_id: str, summary: dict[str, Any]) -> bool:
+        """Counts a run done with results from elsewhere (see sweep.adopt), unless it is done
+        here already (a result of this sweep is never replaced); returns whether it was adopted."""
+        return self._finish(run_id, summary)
 
     def update_result(self, run_id: str, summary: dict[str, Any]) -> None:
         """Replaces the results of a done run (after a re-analysis)."""

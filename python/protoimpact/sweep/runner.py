@@ -21,6 +21,7 @@ from typing import Any
 
 from ..config import from_dict
 from ..stopping import stop_cleanly_on_signals, stop_requested
+from .adopt import adopt_summary
 from .catalog import Catalog, CatalogError
 from .plan import SweepSpec, config_for, expand_grid, run_folder_name
 
@@ -134,9 +135,11 @@ class _Task:
 
 def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = None, threads: int | None = None,
               scheduler: str | None = None, log: Callable[[str], None] | None = None,
-              progress: bool = True) -> SweepFolder:
+              progress: bool = True, adopt: list[str | os.PathLike] = ()) -> SweepFolder:
     """Runs every pending run of ``spec`` in the sweep folder ``out`` (resuming what was
-    interrupted, retrying what failed), refines phase boundaries, and returns the folder."""
+    interrupted, retrying what failed), refines phase boundaries, and returns the folder.
+    ``adopt``: summary.csv files of other sweeps whose finished runs of ``spec`` count as done
+    here (see :mod:`protoimpact.sweep.adopt`)."""
     say = log or (lambda msg: None)
     sf = SweepFolder(out)
     sf.path.mkdir(parents=True, exist_ok=True)
@@ -151,6 +154,8 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                     f"(those it had started resume from their checkpoints)")
             for cfg in expand_grid(spec):
                 catalog.add(cfg, run_folder_name(cfg))
+            for summary in adopt:
+                adopt_summary(catalog, spec, summary, say)
             _prepare_bodies(catalog, say)
             executor = _make_executor(workers, threads, scheduler, spec.base.particles)
             try:
@@ -191,14 +196,18 @@ def reanalyse(out: str | os.PathLike, log: Callable[[str], None] | None = None) 
     with _sweep_lock(sf):
         catalog = Catalog(sf.catalog)
         try:
-            count = 0
+            count = absent = 0
             for row in catalog.rows("done"):
+                if not (sf.runs / row["folder"]).is_dir():  # adopted from another sweep's summary
+                    absent += 1
+                    continue
                 folder = RunFolder(sf.runs / row["folder"])
                 write_json(analyze_file(folder.final_snapshot()), folder.analysis)
                 catalog.update_result(row["id"], summarise(folder.path))
                 count += 1
             if log:
-                log(f"re-analysed {count} run(s)")
+                log(f"re-analysed {count} run(s)"
+                    + (f"; {absent} done run(s) have no run folder here (adopted) and keep their results" if absent else ""))
             return count
         finally:
             catalog.close()
