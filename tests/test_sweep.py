@@ -270,6 +270,22 @@ def test_a_summary_of_other_run_options_is_not_adopted(local_sweep, tmp_path):
     assert catalog.counts() == {"pending": 2} and "2 row(s) there are runs with other options" in messages[0]
 
 
+def test_bodies_are_relaxed_for_runs_that_start_not_for_runs_that_resume(tmp_path, monkeypatch):
+    import protoimpact.bodies
+    from protoimpact.sweep.runner import SweepFolder, _prepare_bodies
+
+    s = spec(x=(0.6,), gamma=(3.0, 4.0))
+    catalog = _bound_catalogue(tmp_path, s)
+    resuming, starting = catalog.rows()
+    sf = SweepFolder(tmp_path)
+    (sf.runs / resuming["folder"]).mkdir(parents=True)
+    (sf.runs / resuming["folder"] / "checkpoint.h5").write_bytes(b"")
+    relaxed = []
+    monkeypatch.setattr(protoimpact.bodies, "get_body", lambda req, progress=None: relaxed.append(req.polytrope.gamma))
+    _prepare_bodies(catalog, sf, lambda msg: None)
+    assert relaxed == [starting["gamma"]] * 2  # target and impactor of the run that starts
+
+
 @pytest.mark.parametrize("text, problem", [
     (None, "no such summary file"),
     ("x,outcome\n0.05,merging\n", r"not a sweep summary \(no column mass_ratio"),

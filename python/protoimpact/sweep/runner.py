@@ -156,7 +156,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                 catalog.add(cfg, run_folder_name(cfg))
             for summary in adopt:
                 adopt_summary(catalog, spec, summary, say)
-            _prepare_bodies(catalog, say)
+            _prepare_bodies(catalog, sf, say)
             executor = _make_executor(workers, threads, scheduler, spec.base.particles)
             try:
                 _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
@@ -213,13 +213,17 @@ def reanalyse(out: str | os.PathLike, log: Callable[[str], None] | None = None) 
             catalog.close()
 
 
-def _prepare_bodies(catalog: Catalog, say: Callable[[str], None]) -> None:
-    """Relax every distinct body once, here, so that the workers find them in the cache."""
+def _prepare_bodies(catalog: Catalog, sf: SweepFolder, say: Callable[[str], None]) -> None:
+    """Relax every distinct body once, here, so that the workers find them in the cache — those
+    of runs that will start, not of runs that resume from a checkpoint (it holds their particles:
+    at 212,000 particles a relaxation takes 1.7 h, and the body cache may be gone by then)."""
     from ..bodies import get_body
     from ..run import body_requests
 
     seen = set()
     for row in catalog.todo():
+        if (sf.runs / row["folder"] / "checkpoint.h5").exists():
+            continue
         for req in body_requests(catalog.config_of(row)):
             if req.digest() not in seen:
                 seen.add(req.digest())
