@@ -18,6 +18,8 @@ reported as far as it got):
    a run whose folder is not here (a fresh checkout: the sweep adopted it from the committed
    summary, ``protoimpact sweep --preset paper --out sweeps/paper-x --adopt
    docs/reproduction/sweep.csv``) keeps the record committed for it;
+   a run longer than one machine session (the 212,000-particle one) travels as its checkpoint:
+   ``python scripts/carry.py save`` before the checkout ends, ``restore`` in the next one;
 2. render: docs/reproduction.md is written from the committed files alone, with
    docs/reproduction/notes.md (our findings on each difference) included.
 """

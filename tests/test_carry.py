@@ -1,0 +1,67 @@
+"""scripts/carry.py: unfinished runs and body relaxations travel to the next checkout as their
+checkpoints, and come back without overwriting anything newer (issue 6)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def carry(tmp_path, monkeypatch):
+    spec = importlib.util.spec_from_file_location("carry_script", ROOT / "scripts" / "carry.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    monkeypatch.setattr(module, "SWEEPS", tmp_path / "sweeps")
+    monkeypatch.setattr(module, "CARRY", tmp_path / "carry")
+    monkeypatch.setenv("PROTOIMPACT_CACHE", str(tmp_path / "cache"))
+    return module
+
+
+def _run(sweeps: Path, name: str, status: str) -> Path:
+    run = sweeps / "s" / "runs" / name
+    (run / "snapshots").mkdir(parents=True)
+    (run / "config.toml").write_text(f"x = 0.5  # {name}\n")
+    (run / "run.json").write_text(json.dumps({"status": status}))
+    (run / "checkpoint.h5").write_bytes(name.encode() * 100)
+    (run / "snapshots" / "snapshot_0000.hdf5").write_bytes(b"big")
+    return run
+
+
+def test_save_keeps_unfinished_runs_and_bodies_and_restore_puts_them_back(carry, tmp_path):
+    sweeps, cache = tmp_path / "sweeps", tmp_path / "cache"
+    _run(sweeps, "going", "interrupted")
+    _run(sweeps, "finished", "done")
+    cache.mkdir()
+    (cache / "body-abc.h5").write_bytes(b"relaxed")
+    (cache / ".body-def.partial.h5").write_bytes(b"half relaxed")
+    carry.save()
+    kept = sorted(str(p.relative_to(tmp_path / "carry")) for p in (tmp_path / "carry").rglob("*") if p.is_file())
+    assert kept == ["README.md", "bodies/.body-def.partial.h5", "bodies/body-abc.h5",
+                    "sweeps/s/runs/going/checkpoint.h5", "sweeps/s/runs/going/config.toml",
+                    "sweeps/s/runs/going/run.json"]  # no snapshots, nothing of the finished run
+
+    import shutil
+
+    shutil.rmtree(sweeps)
+    shutil.rmtree(cache)
+    cache.mkdir()
+    (cache / "body-abc.h5").write_bytes(b"newer")  # already here: not overwritten
+    restored = carry.restore()
+    assert len(restored) == 4
+    assert (sweeps / "s" / "runs" / "going" / "checkpoint.h5").read_bytes() == b"going" * 100
+    assert (cache / ".body-def.partial.h5").read_bytes() == b"half relaxed"
+    assert (cache / "body-abc.h5").read_bytes() == b"newer"
+    assert not list(tmp_path.rglob("*.carry-tmp"))
+
+
+def test_save_with_nothing_unfinished_removes_the_carry(carry, tmp_path):
+    _run(tmp_path / "sweeps", "going", "interrupted")
+    carry.save()
+    assert (tmp_path / "carry").is_dir()
+    (tmp_path / "sweeps" / "s" / "runs" / "going" / "run.json").write_text(json.dumps({"status": "done"}))
+    assert carry.save() == [] and not (tmp_path / "carry").exists()
+    assert carry.restore() == []
