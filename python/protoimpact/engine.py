@@ -23,7 +23,7 @@ G                  1.0      gravitational constant
 gravity_method     "tree"   "tree" (Barnes–Hut, quadrupoles) or "direct"
 theta              0.5      opening angle
 leaf_size          8        particles per tree leaf
-group_size         32       particles per interaction group
+group_size         64       particles per interaction group
 courant, accel     0.3      time-step factors (Courant and √(h/|a|))
 dt_max             inf      largest step
 dt_min             1e-12    a smaller step is a breakdown (error)

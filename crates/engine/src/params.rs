@@ -103,7 +103,7 @@ pub struct TreeParams {
 
 impl Default for TreeParams {
     fn default() -> Self {
-        Self { leaf_size: 8, group_size: 32 }
+        Self { leaf_size: 8, group_size: 64 }
     }
 }
 
