@@ -416,6 +416,7 @@ def test_dask_local_cluster_gives_the_same_catalogue(local_sweep, tmp_path):
 
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    pytest.importorskip("distributed")  # without it the sweep says "--scheduler needs Dask distributed"
     with pytest.raises(CatalogError, match="cannot reach the Dask scheduler"):
         run_sweep(spec(x=(0.05,)), tmp_path / "s", scheduler="tcp://127.0.0.1:9", progress=False)
 
