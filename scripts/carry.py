@@ -60,13 +60,11 @@ def save() -> list[Path]:
             shutil.copy2(p, staging / "bodies" / p.name)
             kept.append(staging / "bodies" / p.name)
     shutil.rmtree(CARRY, ignore_errors=True)
-    if kept:
+    if kept:  # else nothing was staged
         (staging / "README.md").write_text(
             "Checkpoints of unfinished runs and body relaxations, carried to the next checkout by\n"
             "`python scripts/carry.py save`; put back with `python scripts/carry.py restore`.\n")
         staging.rename(CARRY)
-    else:
-        shutil.rmtree(staging, ignore_errors=True)
     return [CARRY / p.relative_to(staging) for p in kept]
 
 

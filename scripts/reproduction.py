@@ -33,7 +33,6 @@ import math
 import shutil
 import statistics
 import sqlite3
-from collections.abc import Callable
 from pathlib import Path
 
 from protoimpact import units
@@ -55,14 +54,18 @@ def _done_runs(sweep: Path, with_folder: bool = True) -> list[dict]:
     return [r for r in rows if not with_folder or (sweep / "runs" / r["folder"]).is_dir()]
 
 
-def _committed_csv(name: str, key: Callable[[dict], tuple]) -> dict[tuple, dict]:
+def _key(row: dict, columns: tuple[str, ...]) -> tuple[float, ...]:
+    return tuple(float(row[c]) for c in columns)
+
+
+def _committed_csv(name: str, key_columns: tuple[str, ...]) -> dict[tuple, dict]:
     """The rows of a committed docs/reproduction CSV by key: the records of runs whose folders
     are not here are kept, those analysed again replace theirs."""
     path = OUT / name
     if not path.exists():
         return {}
     with open(path, newline="") as f:
-        return {key(r): r for r in csv.DictReader(f)}
+        return {_key(r, key_columns): r for r in csv.DictReader(f)}
 
 
 def _write_csv(name: str, columns: list[str], rows: dict[tuple, dict]) -> None:
@@ -130,14 +133,14 @@ def collect_time_sensitivity(sweep: Path) -> None:
     from protoimpact.run import RunFolder, snapshot_times
 
     columns = ["x", "time_tP", "outcome", "M_m", "M_b", "M_e", "M_iso"]
-    rows = _committed_csv("sweep-t12.csv", key=lambda r: (float(r["x"]),))
+    rows = _committed_csv("sweep-t12.csv", ("x",))
     for row in _done_runs(sweep):
         times = snapshot_times(from_dict(json.loads(row["config"]), "sweep run"))
         if EARLIER_ANALYSIS_TP not in times:
             continue
         a = analyze_file(RunFolder(sweep / "runs" / row["folder"]).snapshot(times.index(EARLIER_ANALYSIS_TP)))
         r = a["redistribution"]
-        rows[(row["x"],)] = dict(zip(columns, [row["x"], round(a["time"] / units.T_P, 6), a["outcome"]]
+        rows[_key(row, ("x",))] = dict(zip(columns, [row["x"], round(a["time"] / units.T_P, 6), a["outcome"]]
                                      + [r[k] for k in ("M_m", "M_b", "M_e", "M_iso")]))
     _write_csv("sweep-t12.csv", columns, rows)
 
@@ -146,10 +149,10 @@ def collect_resolution(sweeps: list[Path]) -> None:
     """One sweep folder per particle number (N is a run option, not a grid axis):
     protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N."""
     columns = ["particles", "x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass"]
-    rows = _committed_csv("resolution.csv", key=lambda r: (int(r["particles"]), float(r["x"])))
+    rows = _committed_csv("resolution.csv", ("particles", "x"))
     for sweep in sweeps:
         for r in _done_runs(sweep, with_folder=False):  # the catalogue holds these results
-            rows[(r["particles"], r["x"])] = r
+            rows[_key(r, ("particles", "x"))] = r
     if rows:
         _write_csv("resolution.csv", columns, rows)
 
