@@ -286,7 +286,7 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
     """The paper's quantitative sentences about Figs. 8–10 and Table 3 (Sec. 3.3–3.4, conclusion 3),
     each tested on the runs of the x range the paper gives for that phase (Sec. 3.3: I below 0.65,
     II 0.65–1.0, III 1.0–1.5), or, for IV and V, for which it gives none, on the runs with that
-    outcome.  f_m: Table 3 for M = M_m; f1_mb: f₁ for M = M_m + M_b."""
+    outcome beyond III's range.  f_m: Table 3 for M = M_m; f1_mb: f₁ for M = M_m + M_b."""
     rows = [r for r in sweep_rows if r["status"] == "done"]
     if not rows:
         return []
@@ -302,10 +302,17 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
     def outcome(state: str):
         return f"outcome {state}", [r for r in rows if r["outcome"] == state]
 
+    def beyond_iii(runs):
+        label, members = runs
+        return f"{label}, x > {iii_iv:g}", [r for r in members if float(r["x"]) > iii_iv]
+
     phase_i = x_range(0.0, i_ii, hi_open=True)
     phase_ii = x_range(i_ii, ii_iii, hi_open=True)
     phase_iii = x_range(ii_iii, iii_iv)
-    phase_iv, phase_v = outcome("trapping"), outcome("passing")
+    # IV and V follow III in x (Sec. 3.3 takes the phases in order of r_min); a run inside II's
+    # range whose aggregate happens to stay bound (x = 0.75: pericentre "slightly larger" than the
+    # sum of the radii, Sec. 3.3 on phase II) is phase II, not IV.
+    phase_iv, phase_v = (beyond_iii(outcome(state)) for state in ("trapping", "passing"))
     with_aggregate = ("every run with an aggregate", [r for r in rows if _value(r, "largest_mass") > 0])
     checks = []  # (the paper's words, the runs, what we measured, holds or None)
 
@@ -367,8 +374,8 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
                    "f = √f₁ (read: ± 0.05)", "Table 3 above", f"√f₁ = {f1_mb ** 0.5:.2f}",
                    abs(f1_mb ** 0.5 - 1.7) < 0.05))
     lines = ["**The paper's statements on Figs. 8–10 and Table 3, tested on our runs.**  Runs of a phase: the "
-             "x range Sec. 3.3 gives (I, II, III), or the outcome (IV, V, for which it gives none).  How we read "
-             "the words, never stricter than the paper's own Table 2 allows (its x = 0.6 sends 0.012 M_i away "
+             "x range Sec. 3.3 gives (I, II, III), or the outcome beyond x = 1.5 (IV, V, for which it gives "
+             "none; a trapping run inside II's range is phase II).  How we read the words, never stricter than the paper's own Table 2 allows (its x = 0.6 sends 0.012 M_i away "
              "on escaping aggregates): \"very small\" < 0.05, \"never\" < 0.01, \"a large fraction\" > 0.5, "
              "\"almost all\" > 0.9, \"loses\" below 0.99, \"as is\" above 0.99.  \"holds\" is the verdict on "
              "the most extreme run.", "",

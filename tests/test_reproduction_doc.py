@@ -46,7 +46,8 @@ def test_paper_statements_are_tested_on_the_runs_they_name(script):
             row(0.7, "merging", M_m=0.7, L_m=0.5),  # outside the paper's x < 0.65: not counted for phase I
             row(1.2, "disruption escaping", M_m=0.3, L_m=0.15, M_e=0.6, L_e=0.8, largest_mass=0.6,
                 largest_l_spec=1.3),
-            row(1.7, "trapping", M_b=0.99, L_b=0.98, largest_mass=0.99, largest_l_spec=1.0)]
+            row(1.7, "trapping", M_b=0.99, L_b=0.98, largest_mass=0.99, largest_l_spec=1.0),
+            row(0.75, "trapping", M_b=0.6, L_b=0.67, largest_mass=0.6)]  # in II's range: not phase IV
     lines = script._paper_statements(rows, f_m=(1.1, 0.97), f1_mb=2.89)
     table = {line.split(" | ")[0].lstrip("| "): line for line in lines if line.startswith("| ")}
 
@@ -57,6 +58,9 @@ def test_paper_statements_are_tested_on_the_runs_they_name(script):
     line, ok = verdict('I: "the central body receives')
     assert "lowest 0.550 (x = 0.5); holds in 0 of 1" in line and "x < 0.65 (1 run)" in line and ok == "**no**"
     assert verdict('III: "less than 20%')[1] == "yes"
+    line, ok = verdict('IV: "almost all')
+    assert "x > 1.5 (1 run)" in line and "lowest 0.980 (x = 1.7)" in line and ok == "yes"
+    assert "0.65 ≤ x < 1 (2 runs)" in verdict('II: "a large amount')[0]
     assert verdict("V: almost all")[1] == "—"  # no passing run yet
     assert verdict("Fig. 10c")[1] == "yes"  # median 1.3 against 1.0
     assert verdict("Sec. 3.4: for M = M_m + M_b")[1] == "yes"  # √2.89 = 1.7
