@@ -374,11 +374,11 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
                    "f = √f₁ (read: ± 0.05)", "Table 3 above", f"√f₁ = {f1_mb ** 0.5:.2f}",
                    abs(f1_mb ** 0.5 - 1.7) < 0.05))
     lines = ["**The paper's statements on Figs. 8–10 and Table 3, tested on our runs.**  Runs of a phase: the "
-             "x range Sec. 3.3 gives (I, II, III), or the outcome beyond x = 1.5 (IV, V, for which it gives "
-             "none; a trapping run inside II's range is phase II).  How we read the words, never stricter than the paper's own Table 2 allows (its x = 0.6 sends 0.012 M_i away "
-             "on escaping aggregates): \"very small\" < 0.05, \"never\" < 0.01, \"a large fraction\" > 0.5, "
-             "\"almost all\" > 0.9, \"loses\" below 0.99, \"as is\" above 0.99.  \"holds\" is the verdict on "
-             "the most extreme run.", "",
+             f"x range Sec. 3.3 gives (I, II, III), or the outcome beyond x = {iii_iv:g} (IV, V, for which it "
+             "gives none; a trapping run inside II's range is phase II).  How we read the words, never stricter "
+             "than the paper's own Table 2 allows (its x = 0.6 sends 0.012 M_i away on escaping aggregates): "
+             "\"very small\" < 0.05, \"never\" < 0.01, \"a large fraction\" > 0.5, \"almost all\" > 0.9, "
+             "\"loses\" below 0.99, \"as is\" above 0.99.  \"holds\" is the verdict on the most extreme run.", "",
              "| the paper | our runs | ours | holds |", "|---|---|---|---|"]
     for words, runs, ours, ok in checks:
         lines.append(f"| {words} | {runs} | {ours} | {'—' if ok is None else ('yes' if ok else '**no**')} |")
