@@ -299,12 +299,9 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
                   and (float(r["x"]) < hi if hi_open else float(r["x"]) <= hi)]
         return label, chosen
 
-    def outcome(state: str):
-        return f"outcome {state}", [r for r in rows if r["outcome"] == state]
-
-    def beyond_iii(runs):
-        label, members = runs
-        return f"{label}, x > {iii_iv:g}", [r for r in members if float(r["x"]) > iii_iv]
+    def outcome_beyond_iii(state: str):
+        return (f"outcome {state}, x > {iii_iv:g}",
+                [r for r in rows if r["outcome"] == state and float(r["x"]) > iii_iv])
 
     phase_i = x_range(0.0, i_ii, hi_open=True)
     phase_ii = x_range(i_ii, ii_iii, hi_open=True)
@@ -312,7 +309,7 @@ def _paper_statements(sweep_rows: list[dict], f_m: tuple[float, float], f1_mb: f
     # IV and V follow III in x (Sec. 3.3 takes the phases in order of r_min); a run inside II's
     # range whose aggregate happens to stay bound (x = 0.75: pericentre "slightly larger" than the
     # sum of the radii, Sec. 3.3 on phase II) is phase II, not IV.
-    phase_iv, phase_v = (beyond_iii(outcome(state)) for state in ("trapping", "passing"))
+    phase_iv, phase_v = outcome_beyond_iii("trapping"), outcome_beyond_iii("passing")
     with_aggregate = ("every run with an aggregate", [r for r in rows if _value(r, "largest_mass") > 0])
     checks = []  # (the paper's words, the runs, what we measured, holds or None)
 
