@@ -4,7 +4,8 @@ Sweep folders (``sweeps/``) and the body cache are not in git: a fresh checkout 
 machine — or this one after its disk was reset — starts without them.  Finished runs travel as
 their committed summaries (``protoimpact sweep --adopt docs/reproduction/sweep.csv``); a run or
 a body relaxation that needs more wall time than one machine session (the 212,000-particle run
-of the resolution study: about 1.7 h of relaxation and 6 h of run on 2 cores) travels as its
+of the resolution study: its 200,000-particle target relaxes at 0.085 t_dyn per minute on 2 cores,
+about 2.5 h for the 13 t_dyn of relaxation and check, and its run takes many more hours) travels as its
 checkpoint, which this script puts under ``carry/`` (committed) and puts back:
 
     python scripts/carry.py save      # after stopping the sweeps: what resumes, into carry/
