@@ -372,6 +372,33 @@ def test_bad_snapshots_are_named(synthetic, tmp_path):
         analyze_file(cut, impactor_material=401)
 
 
+def test_an_impactor_selection_that_matches_none_or_all_particles_is_named(synthetic, tmp_path):
+    ps, _ = synthetic
+    path = tmp_path / "swift.hdf5"
+    _write_swift(path, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)  # ParticleIDs 100 … 100 + n − 1
+    with pytest.raises(AnalysisError, match=r"selects none of the .* ParticleIDs 100 …"):
+        analyze_file(path, impactor_ids=(0, 100))  # 0-based IDs where the file's start at 100
+    with pytest.raises(AnalysisError, match="selects all of the"):
+        analyze_file(path, impactor_ids=(0, 10**9))
+    with pytest.raises(AnalysisError, match=r"MaterialIDs = 7 selects none .* MaterialIDs 400, 401"):
+        analyze_file(path, impactor_material=7)
+
+
+@pytest.mark.parametrize("load, problem", [
+    ({"m_t": 0.0, "r_t": 1.0}, "m_t must be a finite number > 0"),
+    ({"m_t": -1.0}, "m_t must be a finite number > 0"),
+    ({"r_t": math.nan, "m_t": 1.0}, "r_t must be a finite number > 0"),
+    ({"r_t": 1.0, "m_t": 1.0, "gamma": 1.0}, "gamma"),
+    ({"r_t": 1.0, "m_t": 1.0, "l_ini": math.inf}, "l_ini must be finite"),
+])
+def test_bad_target_or_angular_momentum_values_are_named(synthetic, tmp_path, load, problem):
+    ps, _ = synthetic
+    path = tmp_path / "swift.hdf5"
+    _write_swift(path, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)
+    with pytest.raises(AnalysisError, match=problem):
+        analyze_file(path, impactor_material=401, **load)
+
+
 def test_no_central_body_and_nan_are_errors(synthetic):
     from protoimpact.analysis.aggregates import find_central_body
 

@@ -52,6 +52,29 @@ def test_bench_rejects_bad_sizes(capsys):
     assert "sizes" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv", [["bench", "--steps", "0"], ["bench", "--sample", "-5"], ["movie", "run", "--fps", "0"]])
+def test_counts_below_one_are_refused_by_name(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    assert f"{argv[-2]}: must be at least 1" in capsys.readouterr().err
+
+
+def test_a_benchmark_process_that_dies_is_an_error_not_a_hang():
+    import multiprocessing as mp
+    import os
+
+    from protoimpact.bench import _result_of
+
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    proc = ctx.Process(target=os._exit, args=(3,))  # dies without a word, as when killed for memory
+    proc.start()
+    row = _result_of(proc, q)
+    proc.join()
+    assert row == {"error": "the benchmark process died with exit code 3"}
+
+
 def test_ctrl_c_stops_cleanly_between_steps():
     """SIGINT during advance_to raises KeyboardInterrupt at a step boundary; the state
     is intact and the run can continue."""

@@ -71,13 +71,28 @@ def test_snapshot_times_end_exactly_at_t_end():
     (["--x", "1", "--vinf", "-1"], "vinf"),
     (["--x", "1", "--separation", "1.2"], "inside contact"),
     (["--x", "1", "--particles", "300"], "fewer than N_SPH"),
+    (["--x", "1", "--particles", "300", "--mass-ratio", "1e-17"], "no particle number does"),
     ([], "give --x"),
+    (["--config", "{toml}"], "give --x"),  # a file without x: x is not its default 1
+    (["--config", "{toml}", "--x", "1", "--particles", "300"], "fewer than N_SPH"),
+    (["--config", "{missing}"], "no such configuration file"),
 ])
 def test_cli_refuses_bad_input_before_any_work(argv, message, tmp_path, capsys):
     out = tmp_path / "run"
+    toml = tmp_path / "no-x.toml"
+    toml.write_text("[bodies]\nparticles = 2120\n")
+    argv = [a.format(toml=toml, missing=tmp_path / "none.toml") for a in argv]
     assert main(["run", "--quiet", "--out", str(out), *argv]) == 2
     assert message in capsys.readouterr().err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_minimum_particles_is_the_smallest_that_resolves_the_impactor():
+    for q in (0.06, 0.1, 1.0, 1e-3):
+        n = small(mass_ratio=q, particles=10**6).minimum_particles()
+        assert small(mass_ratio=q, particles=n).particle_split()[1] >= 32
+        with pytest.raises(ConfigError, match=f"use at least {n} particles"):
+            small(mass_ratio=q, particles=n - 1)
 
 
 def test_cli_refuses_non_empty_and_unwritable_output(tmp_path, capsys):
@@ -340,6 +355,40 @@ def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tm
         sa, sb = read_snapshot(a), read_snapshot(b)
         for key in ("positions", "velocities", "h", "density", "pressure", "acc_hydro"):
             np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")
+
+
+def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(reference_run, tmp_path, monkeypatch):
+    """Ctrl-C in a sweep's terminal reaches its workers, and the sweep then sends them SIGTERM:
+    the second signal lands while the first one's checkpoint is being written.  Both signals
+    are delivered here, deterministically, through the handler the command installs."""
+    import protoimpact.stopping as stopping
+    from protoimpact import run as runmod
+
+    monkeypatch.setattr(stopping, "_requested", False)
+    original_advance, original_write = runmod.Simulation.advance_to, runmod.write_checkpoint
+
+    def advance_to(self, t_end, callback=None, every=1):
+        def cb(s):
+            if s.steps == 30:
+                stopping._raise_interrupt(signal.SIGINT, None)
+            return callback(s)
+        return original_advance(self, t_end, cb, every)
+
+    def write_checkpoint(*args, **kwargs):
+        if stopping.stop_requested():
+            stopping._raise_interrupt(signal.SIGTERM, None)
+        return original_write(*args, **kwargs)
+
+    monkeypatch.setattr(runmod.Simulation, "advance_to", advance_to)
+    monkeypatch.setattr(runmod, "write_checkpoint", write_checkpoint)
+    out = tmp_path / "r"
+    with pytest.raises(KeyboardInterrupt):
+        start_run(small(), out, quiet=True)
+    folder = RunFolder(out)
+    assert folder.read_info()["status"] == "interrupted"
+    monkeypatch.undo()
+    resume_run(out, quiet=True)
+    _compare_final_states(reference_run, folder)
 
 
 def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_path, monkeypatch):

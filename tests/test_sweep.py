@@ -317,6 +317,25 @@ def test_a_summary_row_with_a_nan_result_is_refused(local_sweep, tmp_path):
         adopt_summary(_bound_catalogue(tmp_path, s), s, path)
 
 
+@pytest.mark.parametrize("column, value, problem", [
+    ("M_m", "", "line 2: a finished run with blank M_m"),
+    ("outcome", "merged", "line 2: outcome 'merged' is not one of merging"),
+])
+def test_a_summary_row_with_a_blank_mass_or_unknown_outcome_is_refused(local_sweep, tmp_path, column, value, problem):
+    from protoimpact.report import build_report
+    from protoimpact.sweep.adopt import adopt_summary
+
+    lines = build_report(local_sweep)["summary"].read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[1].split(",")
+    cells[header.index(column)] = value
+    path = tmp_path / "summary.csv"
+    path.write_text("\n".join([lines[0], ",".join(cells)]) + "\n")
+    s = spec(x=(0.05, 2.5))
+    with pytest.raises(CatalogError, match=problem):
+        adopt_summary(_bound_catalogue(tmp_path, s), s, path)
+
+
 def test_a_different_configuration_is_refused_and_nothing_touched(local_sweep):
     before = _catalogue(local_sweep)
     other = SweepSpec(base=RunConfig(**{**BASE, "particles": 1100}), x=(0.05,))
@@ -415,10 +434,15 @@ def test_dask_local_cluster_gives_the_same_catalogue(local_sweep, tmp_path):
     assert [{k: r[k] for k in keys} for r in a] == [{k: r[k] for k in keys} for r in b]
 
 
-def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+def test_unreachable_scheduler_is_a_clear_error_before_any_body_is_relaxed(tmp_path, monkeypatch):
+    import protoimpact.sweep.runner as runner
+
     pytest.importorskip("distributed")  # without it the sweep says "--scheduler needs Dask distributed"
+    relaxed = []
+    monkeypatch.setattr(runner, "_prepare_bodies", lambda *args: relaxed.append(args))
     with pytest.raises(CatalogError, match="cannot reach the Dask scheduler"):
         run_sweep(spec(x=(0.05,)), tmp_path / "s", scheduler="tcp://127.0.0.1:9", progress=False)
+    assert relaxed == []  # (a 212,000-particle body takes hours)
 
 
 def test_report_files_are_valid(local_sweep):
@@ -451,6 +475,27 @@ def test_cli_sweep_bad_input(tmp_path, capsys):
     bad.write_text("x = [0.5]\nvelocity = 3\n")
     assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--config", str(bad)]) == 2
     assert "unknown key" in capsys.readouterr().err
+    for text, problem in [('x = "0.5:0.1:0.1"', "bad.toml: x: inverted range"),
+                          ('x = ["a"]', "bad.toml: x: values must be numbers"),
+                          ('x = [0.5]\nrefine_tolerance = "0.02"', "refine_tolerance must be > 0"),
+                          ('x = [0.5]\nrefine_depth = true', "refine_depth must be an integer")]:
+        bad.write_text(text + "\n")
+        assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--config", str(bad)]) == 2
+        assert problem in capsys.readouterr().err, text
+    for flag in ("--workers", "--threads"):
+        with pytest.raises(SystemExit):  # argparse: before the sweep folder or any body
+            main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--x", "0.5", flag, "0"])
+        assert "must be at least 1" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_sweep_file_may_give_x_as_the_command_line_range(tmp_path):
+    from protoimpact.cli import build_parser, sweep_spec_from_args
+
+    path = tmp_path / "sweep.toml"
+    path.write_text('x = "0.1:0.3:0.1"\nparticles = 2120\n')
+    args = build_parser().parse_args(["sweep", "--out", str(tmp_path / "s"), "--config", str(path)])
+    assert sweep_spec_from_args(args).x == (0.1, 0.2, 0.3)
 
 
 def test_map_figure_for_a_swept_mass_ratio(tmp_path):

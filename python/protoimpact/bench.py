@@ -106,6 +106,22 @@ def _child(args, queue):
         queue.put({"error": repr(exc)})
 
 
+def _result_of(proc, q) -> dict[str, Any]:
+    """The child's row, or its death as an error (killed for memory, aborted): never wait forever."""
+    import queue
+
+    while True:
+        try:
+            return q.get(timeout=1.0)
+        except queue.Empty:
+            if not proc.is_alive():
+                try:  # (it may have put its row just before it ended)
+                    return q.get(timeout=1.0)
+                except queue.Empty:
+                    return {"error": f"the benchmark process died with exit code {proc.exitcode}"
+                                     + (" (killed: out of memory?)" if proc.exitcode == -9 else "")}
+
+
 def run(sizes: list[int], conventions: list[str], steps: int, sample: int, progress=None) -> list[dict[str, Any]]:
     ctx = mp.get_context("spawn")
     rows = []
@@ -117,7 +133,7 @@ def run(sizes: list[int], conventions: list[str], steps: int, sample: int, progr
             n_steps = steps if n <= 50_000 else max(3, steps // 4)
             proc = ctx.Process(target=_child, args=((n, conv, n_steps, sample), q))
             proc.start()
-            row = q.get()
+            row = _result_of(proc, q)
             proc.join()
             if "error" in row:
                 raise RuntimeError(f"benchmark N={n} {conv} failed: {row['error']}")

@@ -18,6 +18,16 @@ def _sizes(text: str) -> list[int]:
     return sizes
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
@@ -104,9 +114,11 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 
 def run_config_from_args(args: argparse.Namespace):
-    from .config import RunConfig, from_dict, load_config
+    from .config import RunConfig, from_dict, read_toml
 
-    base = load_config(args.config).to_dict() if args.config else {}
+    base = read_toml(args.config) if args.config else {}  # only the keys the file sets: x has a default
+    if args.config:
+        from_dict(base, args.config)  # an error in the file names the file
     flags = {k: getattr(args, k) for k in RUN_FLAGS if getattr(args, k) is not None}
     if "x" not in base and "x" not in flags:
         raise ValueError("give --x (r_min / (R_t + R_i)) or a --config file that sets x")
@@ -171,25 +183,29 @@ SWEEP_GRID_FLAGS = {
 }
 
 
+def _grid_values(value, name: str) -> tuple[float, ...]:
+    """A grid key's values as a sweep file gives them: a number, a list of numbers, or the
+    command line's text ('0.05,1.35,2.5' or 'START:STOP:STEP')."""
+    from .config import ConfigError
+    from .sweep.plan import parse_values
+
+    if isinstance(value, str):
+        return parse_values(value, name)
+    values = value if isinstance(value, (list, tuple)) else [value]
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        raise ConfigError(f"{name}: values must be numbers, got {value!r}")
+    return tuple(sorted(set(float(v) for v in values)))
+
+
 def sweep_spec_from_args(args: argparse.Namespace):
-    from .config import ConfigError, RunConfig, from_dict
+    from .config import RunConfig, from_dict, read_toml
     from .sweep.plan import GRID_KEYS, PRESETS, SweepSpec, parse_values
 
     settings: dict = {}
     if args.preset:
         settings.update(PRESETS[args.preset])
     if args.config:
-        try:
-            import tomllib
-        except ModuleNotFoundError:  # pragma: no cover
-            import tomli as tomllib
-        try:
-            with open(args.config, "rb") as f:
-                settings.update(tomllib.load(f))
-        except FileNotFoundError:
-            raise ConfigError(f"{args.config}: no such sweep file") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{args.config}: not valid TOML ({exc})") from None
+        settings.update(read_toml(args.config, "sweep file"))
     for key in RUN_FLAGS:
         if key not in GRID_KEYS and getattr(args, key, None) is not None:
             settings[key] = getattr(args, key)
@@ -200,11 +216,8 @@ def sweep_spec_from_args(args: argparse.Namespace):
     for key in ("refine_depth", "refine_tolerance"):
         if getattr(args, key) is not None:
             settings[key] = getattr(args, key)
-    grid = {}
-    for key in GRID_KEYS:
-        if key in settings:
-            value = settings.pop(key)
-            grid[key] = tuple(sorted(set(float(v) for v in (value if isinstance(value, (list, tuple)) else [value]))))
+    grid = {key: _grid_values(settings.pop(key), f"{args.config or 'sweep options'}: {key}")
+            for key in GRID_KEYS if key in settings}
     refine = {k: settings.pop(k) for k in ("refine_depth", "refine_tolerance") if k in settings}
     base = from_dict({**RunConfig().to_dict(), **settings}, args.config or "sweep options")
     return SweepSpec(base=base, **grid, **refine)
@@ -282,8 +295,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--convention", choices=["paper", "2h", "default", "both", "all"], default="all",
                    help="neighbour convention: paper (N_SPH=32 within h), 2h (N_SPH=50 within 2h), default "
                         "(N_SPH=32 within 2h, the runs' default), both (paper and 2h) or all")
-    b.add_argument("--steps", type=int, default=20, help="steps timed per configuration (default 20)")
-    b.add_argument("--sample", type=int, default=1000, help="particles checked against direct gravity")
+    b.add_argument("--steps", type=_positive_int, default=20, help="steps timed per configuration (default 20)")
+    b.add_argument("--sample", type=_positive_int, default=1000, help="particles checked against direct gravity")
     b.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     b.add_argument("--quiet", action="store_true", help="no progress messages")
     b.add_argument("--analysis", action="store_true",
@@ -349,8 +362,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--refine-depth", type=int, default=None, help="bisection levels at phase boundaries (default 0)")
     sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
     sw.add_argument("--out", metavar="DIR", required=True, help="sweep folder (created, or resumed if it is this sweep's)")
-    sw.add_argument("--workers", type=int, default=None, help="local processes (default: cores / threads)")
-    sw.add_argument("--threads", type=int, default=None, help="engine threads per run (default: 1 below 10,000 particles, else all cores)")
+    sw.add_argument("--workers", type=_positive_int, default=None, help="local processes (default: cores / threads)")
+    sw.add_argument("--threads", type=_positive_int, default=None, help="engine threads per run (default: 1 below 10,000 particles, else all cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786")
     sw.add_argument("--adopt", metavar="CSV", action="append", default=[],
                     help="another sweep's summary.csv: its finished runs of this sweep (same run options) count as "
@@ -376,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     mv.add_argument("run_dir")
     mv.add_argument("--out", help="GIF file (default RUN_DIR/movie.gif)")
     mv.add_argument("--extent", type=float, default=8.0, help="half width in R_t")
-    mv.add_argument("--fps", type=int, default=4)
+    mv.add_argument("--fps", type=_positive_int, default=4, help="frames per second (default 4)")
     mv.set_defaults(func=cmd_movie)
     return p
 

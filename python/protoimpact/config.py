@@ -21,7 +21,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 from .polytrope import validate_gamma
 
-__all__ = ["RunConfig", "load_config", "dump_toml", "ConfigError"]
+__all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError"]
 
 
 class ConfigError(ValueError):
@@ -116,22 +116,32 @@ class RunConfig:
             raise ConfigError(f"history_every must be >= 1, got {self.history_every}")
         n_t, n_i = self.particle_split()
         if n_i < self.n_sph:
-            raise ConfigError(
-                f"particles = {self.particles} gives the impactor {n_i} particles, fewer than "
-                f"N_SPH = {self.n_sph:g}: use at least {self.minimum_particles()} particles")
+            enough = self.minimum_particles()
+            advice = (f"use at least {enough} particles" if enough is not None else
+                      f"no particle number does at M_i/M_t = {self.mass_ratio:g}")
+            raise ConfigError(f"particles = {self.particles} gives the impactor {n_i} particles, fewer than "
+                              f"N_SPH = {self.n_sph:g}: {advice}")
 
     def particle_split(self) -> tuple[int, int]:
         """(N_t, N_i) with N_t = round(N M_t / (M_t + M_i)) (SPEC §2)."""
         n_t = int(round(self.particles / (1.0 + self.mass_ratio)))
         return n_t, self.particles - n_t
 
-    def minimum_particles(self) -> int:
-        n = int(self.particles)
-        while True:
-            n_t = int(round(n / (1.0 + self.mass_ratio)))
-            if n - n_t >= self.n_sph:
-                return n
-            n += max(1, int(n * 0.01))
+    def minimum_particles(self) -> int | None:
+        """The smallest N that gives the impactor N_SPH particles (N_i ≈ N q/(1+q)), or None when
+        the mass ratio is too small for any N a float can split (1 + q rounds to 1)."""
+        q = self.mass_ratio
+
+        def enough(n: int) -> bool:  # N_i(N) never decreases with N: bisect
+            return n - int(round(n / (1.0 + q))) >= self.n_sph
+
+        low, high = 0, int((self.n_sph + 1.0) * (1.0 + q) / q) + 2
+        if not enough(high):
+            return None
+        while high - low > 1:
+            mid = (low + high) // 2
+            low, high = (low, mid) if enough(mid) else (mid, high)
+        return high
 
     # ------------------------------------------------------------------------------------
     def engine_params(self) -> dict[str, Any]:
@@ -161,15 +171,21 @@ def _coerce(name: str, value: Any, kind: type) -> Any:
     return value
 
 
-def from_dict(data: dict[str, Any], source: str = "configuration") -> RunConfig:
-    """RunConfig from a mapping; unknown keys are an error naming them."""
-    known = {f.name: f for f in fields(RunConfig)}
+def flatten(data: dict[str, Any]) -> dict[str, Any]:
+    """The keys of a TOML table with its [sections] (allowed, for grouping) merged in."""
     flat: dict[str, Any] = {}
     for key, value in data.items():
-        if isinstance(value, dict):  # [sections] are allowed and flattened
+        if isinstance(value, dict):
             flat.update(value)
         else:
             flat[key] = value
+    return flat
+
+
+def from_dict(data: dict[str, Any], source: str = "configuration") -> RunConfig:
+    """RunConfig from a mapping; unknown keys are an error naming them."""
+    known = {f.name: f for f in fields(RunConfig)}
+    flat = flatten(data)
     unknown = sorted(set(flat) - set(known))
     if unknown:
         raise ConfigError(f"{source}: unknown key(s) {', '.join(unknown)} (known: {', '.join(known)})")
@@ -178,17 +194,23 @@ def from_dict(data: dict[str, Any], source: str = "configuration") -> RunConfig:
     return RunConfig(**args)
 
 
-def load_config(path: str | os.PathLike) -> RunConfig:
-    """Reads a TOML run configuration (flat keys, or keys grouped in tables)."""
+def read_toml(path: str | os.PathLike, what: str = "configuration file") -> dict[str, Any]:
+    """The flattened keys of a TOML file, or a ConfigError naming the file."""
     path = Path(path)
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            return flatten(tomllib.load(f))
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such configuration file") from None
-    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, not a {what}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    return from_dict(data, str(path))
+
+
+def load_config(path: str | os.PathLike) -> RunConfig:
+    """Reads a TOML run configuration (flat keys, or keys grouped in tables)."""
+    return from_dict(read_toml(path), str(path))
 
 
 def _toml_value(value: Any) -> str:

@@ -3,7 +3,8 @@
 The handler raises KeyboardInterrupt, the path on which a run writes its checkpoint and status
 before it stops, and it also remembers the request: Python drops an exception raised while it runs
 a weakref or ``__del__`` callback, so a signal that lands there would otherwise be lost and the run
-would go on.  The run loop asks :func:`stop_requested` after every step.
+would go on.  The run loop asks :func:`stop_requested` after every step.  Signals after the first
+are ignored: the stop they ask for is under way.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ def stop_requested() -> bool:
 
 def _raise_interrupt(signum, frame):
     global _requested
+    if _requested:
+        # already stopping: a second signal (Ctrl-C reaches a sweep's workers, and then the sweep's
+        # own SIGTERM) must not break off the checkpoint the first one is writing
+        return
     _requested = True
     raise KeyboardInterrupt(f"signal {signum}")
 

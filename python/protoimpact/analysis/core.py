@@ -4,6 +4,7 @@ redistribution of mass and angular momentum, the largest aggregate, the outcome 
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -96,6 +97,21 @@ class ParticleSet:
         self.origin = np.asarray(self.origin).astype(np.int8)
         if len(self.origin) != n or not np.isin(self.origin, (0, 1)).all():
             raise AnalysisError(f"{self.source}: origin must be 0 (target) or 1 (impactor) for every particle")
+        self._check_context()
+
+    def _check_context(self) -> None:
+        from ..polytrope import validate_gamma
+
+        for name in ("m_t", "r_t", "g"):  # (m_t first: a default r_t is computed from it)
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
+                raise AnalysisError(f"{self.source}: {name} must be a finite number > 0, got {value!r}")
+        try:
+            validate_gamma(self.gamma)
+        except ValueError as exc:
+            raise AnalysisError(f"{self.source}: {exc}") from None
+        if self.l_ini is not None and not math.isfinite(self.l_ini):
+            raise AnalysisError(f"{self.source}: l_ini must be finite (0: no angular momentum to share), got {self.l_ini!r}")
 
     def with_hydro(self) -> "ParticleSet":
         """Computes the eq. 17 sum and the hydro acceleration with the engine (our kernel)."""

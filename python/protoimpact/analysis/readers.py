@@ -82,11 +82,16 @@ def _load_protoimpact(path: Path, **override: Any) -> ParticleSet:
     return ParticleSet(
         positions=snap["positions"], velocities=snap["velocities"], masses=snap["masses"], h=snap["h"],
         density=snap["density"], pressure=snap["pressure"], sound_speed=snap["sound_speed"], origin=snap["origin"],
-        time=snap.time, r_t=override["r_t"] or target.radius, m_t=override["m_t"] or target.mass,
-        gamma=override["gamma"] or config.gamma,
+        time=snap.time, r_t=_given(override["r_t"], target.radius), m_t=_given(override["m_t"], target.mass),
+        gamma=_given(override["gamma"], config.gamma),
         l_ini=override["l_ini"] if override["l_ini"] is not None else make_run_encounter(config).l_ini,
         viscosity={"alpha": config.alpha, "beta": config.beta, "eta2": config.eta2},
         acc_hydro=snap.fields.get("acc_hydro"), source=str(path))
+
+
+def _given(value: Any, default: Any) -> Any:
+    """A user's value (checked by ParticleSet, so a 0 is refused, not replaced) or the default."""
+    return default if value is None else value
 
 
 def _unit(attrs: Any, key: str, path: Path) -> float:
@@ -134,6 +139,14 @@ def _load_swift(path: Path, *, impactor_ids, impactor_material, gamma, r_t, m_t,
     else:
         raise AnalysisError(f"{path}: not a protoimpact snapshot — tell the target and impactor apart with an "
                             "impactor ParticleIDs range or a MaterialIDs value")
+    n_impactor = int(origin.sum())
+    if n_impactor in (0, n):
+        found = (f"MaterialIDs {', '.join(str(v) for v in np.unique(material)[:10])}" if impactor_ids is None
+                 else f"ParticleIDs {int(ids.min())} … {int(ids.max())}")
+        chosen = (f"ParticleIDs {impactor_ids[0]} ≤ id < {impactor_ids[1]}" if impactor_ids is not None
+                  else f"MaterialIDs = {impactor_material}")
+        raise AnalysisError(f"{path}: {chosen} selects {'none' if n_impactor == 0 else 'all'} of the {n} particles "
+                            f"as the impactor (the file has {found}): both bodies must have particles")
     pos = data["positions"] * ul
     vel = data["velocities"] * (ul / ut)
     mass = data["masses"] * um

@@ -22,10 +22,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ..analysis.outcome import STATES
 from .catalog import RESULT_COLUMNS, Catalog, CatalogError
 from .plan import SweepSpec, config_for, run_folder_name
 
 __all__ = ["adopt_summary"]
+
+_MASS_COLUMNS = ("M_m", "M_b", "M_e", "M_iso")
 
 _NEEDED = ("x", "mass_ratio", "vinf", "gamma", "particles", "status", "outcome", *RESULT_COLUMNS, "wall_time_s",
            "steps", "origin", "depth", "folder")
@@ -70,12 +73,17 @@ def adopt_summary(catalog: Catalog, spec: SweepSpec, path: str | os.PathLike,
         x, q, v, g = (_number(row[c], c, where) for c in ("x", "mass_ratio", "vinf", "gamma"))
         if None in (x, q, v, g) or not row["outcome"]:
             raise CatalogError(f"{where}: a finished run without x, M_i/M_t, v_inf, gamma or outcome")
+        if row["outcome"] not in STATES:
+            raise CatalogError(f"{where}: outcome {row['outcome']!r} is not one of {', '.join(STATES)}")
         cfg = config_for(spec, x, q, v, g)
         if run_folder_name(cfg) != row["folder"]:
             foreign += 1  # another sweep's run options: not this run
             continue
         catalog.add(cfg, row["folder"], origin=row["origin"] or "grid", depth=int(_number(row["depth"], "depth", where) or 0))
         summary: dict[str, Any] = {c: _number(row[c], c, where) for c in (*RESULT_COLUMNS, "wall_time_s")}
+        blank = [c for c in _MASS_COLUMNS if summary[c] is None]
+        if blank:  # (L fractions may be blank: undefined without angular momentum; masses never are)
+            raise CatalogError(f"{where}: a finished run with blank {', '.join(blank)}")
         summary.update(outcome=row["outcome"], steps=int(_number(row["steps"], "steps", where) or 0),
                        adopted_from=str(path))
         adopted += catalog.adopt(cfg.digest(), summary)

@@ -94,9 +94,10 @@ class SweepSpec:
         for key in GRID_KEYS:
             if len(getattr(self, key)) == 0:
                 raise ConfigError(f"sweep: empty list of {key} values")
-        if not isinstance(self.refine_depth, int) or self.refine_depth < 0:
+        if isinstance(self.refine_depth, bool) or not isinstance(self.refine_depth, int) or self.refine_depth < 0:
             raise ConfigError(f"refine_depth must be an integer >= 0, got {self.refine_depth!r}")
-        if not self.refine_tolerance > 0:
+        tolerance = self.refine_tolerance
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not tolerance > 0:
             raise ConfigError(f"refine_tolerance must be > 0, got {self.refine_tolerance!r}")
         for cfg in expand_grid(self):  # every run must be valid before any work
             pass

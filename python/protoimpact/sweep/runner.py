@@ -156,9 +156,10 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                 catalog.add(cfg, run_folder_name(cfg))
             for summary in adopt:
                 adopt_summary(catalog, spec, summary, say)
-            _prepare_bodies(catalog, sf, say)
+            # first the executor: a wrong scheduler address must fail now, not after hours of relaxing bodies
             executor = _make_executor(workers, threads, scheduler, spec.base.particles)
             try:
+                _prepare_bodies(catalog, sf, say)
                 _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
             except KeyboardInterrupt:
                 executor.interrupt()
