@@ -357,6 +357,40 @@ def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tm
             np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")
 
 
+def test_a_crash_right_after_a_step_that_reaches_a_snapshot_time_resumes_identically(reference_run, tmp_path, monkeypatch):
+    """Found in CI: kill -9 just after a timed checkpoint taken at the step that reached a snapshot
+    time, before the snapshot was written; the resumed run wrote that snapshot and its history row
+    from the restored state, which has no ρ, P or potential yet.  Forced here: a checkpoint after
+    every step, and a crash (an exception neither handler catches, as good as a kill) in place of
+    the third snapshot."""
+    from protoimpact import run as runmod
+
+    class Crash(BaseException):
+        pass
+
+    calls = {"n": 0}
+    original_write = runmod.write_snapshot
+
+    def write_snapshot(path, snap):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise Crash
+        return original_write(path, snap)
+
+    monkeypatch.setattr(runmod, "write_snapshot", write_snapshot)
+    out = tmp_path / "r"
+    with pytest.raises(Crash):
+        start_run(small(checkpoint_every=1e-9), out, quiet=True)
+    monkeypatch.undo()
+    assert RunFolder(out).read_info()["status"] == "running"  # nobody marked it: a crash
+    resume_run(out, quiet=True)
+    _compare_final_states(reference_run, RunFolder(out))
+    for a, b in zip(reference_run.snapshot_files(), RunFolder(out).snapshot_files(), strict=True):
+        sa, sb = read_snapshot(a), read_snapshot(b)
+        for key in ("positions", "density", "pressure"):
+            np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")
+
+
 def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(reference_run, tmp_path, monkeypatch):
     """Ctrl-C in a sweep's terminal reaches its workers, and the sweep then sends them SIGTERM:
     the second signal lands while the first one's checkpoint is being written.  Both signals

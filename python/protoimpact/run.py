@@ -451,7 +451,11 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         if stop_requested():  # a signal whose KeyboardInterrupt Python dropped (see protoimpact.stopping)
             raise KeyboardInterrupt("stop requested")
         record_history(s)
-        if time.monotonic() - last_checkpoint > config.checkpoint_every:
+        # not at a snapshot time: the snapshot is written (and a checkpoint saved) right after this step,
+        # and a checkpoint taken before it would resume, after a crash, to a state with no ρ or P to
+        # write that snapshot from (restored states have none until their next step)
+        snapshot_due = s.time >= times[index] * units.T_P
+        if time.monotonic() - last_checkpoint > config.checkpoint_every and not snapshot_due:
             save_checkpoint(index)
         progress.update(s)
         return True
