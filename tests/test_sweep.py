@@ -302,26 +302,12 @@ def test_a_bad_summary_is_refused_by_name(tmp_path, text, problem):
         adopt_summary(_bound_catalogue(tmp_path, s), s, path)
 
 
-def test_a_summary_row_with_a_nan_result_is_refused(local_sweep, tmp_path):
-    from protoimpact.report import build_report
-    from protoimpact.sweep.adopt import adopt_summary
-
-    lines = build_report(local_sweep)["summary"].read_text().splitlines()
-    header = lines[0].split(",")
-    cells = lines[1].split(",")
-    cells[header.index("M_m")] = "nan"
-    path = tmp_path / "summary.csv"
-    path.write_text("\n".join([lines[0], ",".join(cells)]) + "\n")
-    s = spec(x=(0.05, 2.5))
-    with pytest.raises(CatalogError, match="line 2: column M_m holds nan"):
-        adopt_summary(_bound_catalogue(tmp_path, s), s, path)
-
-
 @pytest.mark.parametrize("column, value, problem", [
+    ("M_m", "nan", "line 2: column M_m holds nan"),
     ("M_m", "", "line 2: a finished run with blank M_m"),
     ("outcome", "merged", "line 2: outcome 'merged' is not one of merging"),
 ])
-def test_a_summary_row_with_a_blank_mass_or_unknown_outcome_is_refused(local_sweep, tmp_path, column, value, problem):
+def test_a_summary_row_with_a_nan_or_blank_mass_or_unknown_outcome_is_refused(local_sweep, tmp_path, column, value, problem):
     from protoimpact.report import build_report
     from protoimpact.sweep.adopt import adopt_summary
 
