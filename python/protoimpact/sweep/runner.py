@@ -217,7 +217,7 @@ def reanalyse(out: str | os.PathLike, log: Callable[[str], None] | None = None) 
 def _prepare_bodies(catalog: Catalog, sf: SweepFolder, say: Callable[[str], None]) -> None:
     """Relax every distinct body once, here, so that the workers find them in the cache — those
     of runs that will start, not of runs that resume from a checkpoint (it holds their particles:
-    at 212,000 particles a relaxation takes 1.7 h, and the body cache may be gone by then)."""
+    at 212,000 particles relaxing the target takes about 2.5 h, and the body cache may be gone by then)."""
     from ..bodies import get_body
     from ..run import body_requests
 
