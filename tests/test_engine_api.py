@@ -134,6 +134,10 @@ def test_bad_shapes_and_sizes():
         ({"courant": 0.0}, "courant"),
         ({"G": float("nan")}, "G"),
         ({"leaf_size": 0}, "leaf_size"),
+        ({"count": 2}, "parameter 'count' must be 'h' or '2h'"),
+        ({"gravity_method": 1}, "parameter 'gravity_method' must be"),
+        ({"dt_min": 1.0, "dt_max": 0.01}, r"dt_max \(0.01\) must not be below dt_min"),
+        ({"hydro": False, "gravity": False}, "dt_max must be finite when neither hydro nor gravity"),
     ],
 )
 def test_bad_parameters_name_the_parameter(params, message):
@@ -159,6 +163,45 @@ def test_breakdown_is_an_exception_not_a_hang():
     pos, vel, m, h = ball(50)
     with pytest.raises(engine.BreakdownError, match="time step collapsed"):
         engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, dt_min=1.0)
+
+
+def test_too_few_particles_for_n_sph_is_refused():
+    # fewer than N_SPH + 1 particles: eq. 5 would grow h every step without bound
+    pos, vel, m, h = ball(20)
+    with pytest.raises(ValueError, match=r"20 particles cannot give a particle N_SPH = 32 neighbours .* at least 33"):
+        engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, hydro=False)  # gravity alone needs no neighbours
+    big = engine.Simulation(*ball(50), gamma=4.0, K=K4)
+    state = big.checkpoint()
+    state = {k: (v[:20] if isinstance(v, np.ndarray) and len(v) == 50 else v) for k, v in state.items()}
+    with pytest.raises(ValueError, match="N_SPH"):
+        engine.Simulation.restore(state, gamma=4.0, K=K4)
+
+
+@pytest.mark.parametrize("key", ["acc_hydro", "acc_grav"])
+def test_a_checkpoint_with_non_finite_accelerations_is_refused(key):
+    sim = engine.Simulation(*ball(50), gamma=4.0, K=K4)
+    state = sim.checkpoint()
+    state[key] = np.array(state[key])
+    state[key][3, 0] = np.nan
+    with pytest.raises(ValueError, match=f"checkpoint {key}\\[3\\] is not finite"):
+        engine.Simulation.restore(state, gamma=4.0, K=K4)
+
+
+def test_a_step_below_the_resolution_of_t_is_a_breakdown_not_a_hang():
+    pos, vel, m, h = ball(50)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, time=1e17)  # t + dt == t for dt < 8
+    with pytest.raises(engine.BreakdownError, match="below the resolution of t"):
+        sim.advance_to(1e17 + 100.0)
+
+
+def test_negative_sound_speed_of_a_given_state_is_refused():
+    pos, vel, m, h = ball(100)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, gravity=False)
+    c = sim.sound_speed.copy()
+    c[7] = -1.0
+    with pytest.raises(ValueError, match=r"sound speeds\[7\] must be >= 0"):
+        engine.hydro_accelerations(pos, vel, m, h, sim.density, sim.pressure, c)
 
 
 def test_velocity_damping_decays_exactly_exponentially():

@@ -180,8 +180,9 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, 
                 out.counts.push((out.idx.len() - before) as u32);
                 out.rho.push(norm * rho.reduce_add());
                 // the particle itself is inside both spheres: do not count it
-                out.n_sph.push(n_count - 1);
-                out.n_2h.push(n_two - 1);
+                // (saturating: a particle at a NaN position does not find itself)
+                out.n_sph.push(n_count.saturating_sub(1));
+                out.n_2h.push(n_two.saturating_sub(1));
             }
             out
         })

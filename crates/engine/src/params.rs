@@ -196,6 +196,13 @@ impl Params {
             return Err(EngineError::invalid(format!("dt_max must be > 0, got {}", st.dt_max)));
         }
         non_negative("dt_min", st.dt_min)?;
+        if st.dt_max < st.dt_min {
+            return Err(EngineError::invalid(format!("dt_max ({}) must not be below dt_min ({})", st.dt_max, st.dt_min)));
+        }
+        if !self.sph.hydro && !self.gravity.enabled && !st.dt_max.is_finite() {
+            // nothing else limits the step: it would be infinite
+            return Err(EngineError::invalid("dt_max must be finite when neither hydro nor gravity limits the step"));
+        }
         if !(st.damping_time > 0.0) {
             return Err(EngineError::invalid(format!("damping_time must be > 0 (may be infinite), got {}", st.damping_time)));
         }

@@ -55,7 +55,7 @@ impl Fields {
     }
 }
 
-fn check_finite3(name: &str, v: &[Vec3]) -> Result<()> {
+pub(crate) fn check_finite3(name: &str, v: &[Vec3]) -> Result<()> {
     if let Some(i) = v.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
         return Err(EngineError::invalid(format!("{name}[{i}] is not finite: {:?}", v[i])));
     }

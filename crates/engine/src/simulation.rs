@@ -8,7 +8,7 @@ use crate::error::{EngineError, Result};
 use crate::gravity::{self, GravityStats};
 use crate::neighbours::{self, NeighbourLists};
 use crate::params::{GravityMethod, Params};
-use crate::particles::{Fields, Particles, Vec3};
+use crate::particles::{check_finite3, Fields, Particles, Vec3};
 use crate::sph;
 use crate::tree::{morton_order, Tree};
 use rayon::prelude::*;
@@ -137,6 +137,19 @@ pub struct Simulation {
     pub gravity_stats: GravityStats,
 }
 
+/// With hydro, every particle must be able to find its N_SPH neighbours (eq. 5): with fewer
+/// particles, h would grow every step without bound.
+fn check_enough_neighbours(n: usize, params: &Params) -> Result<()> {
+    if params.sph.hydro && (n as f64) < params.sph.n_sph + 1.0 {
+        return Err(EngineError::invalid(format!(
+            "{n} particles cannot give a particle N_SPH = {} neighbours (eq. 5): give at least {} particles",
+            params.sph.n_sph,
+            params.sph.n_sph.ceil() as usize + 1
+        )));
+    }
+    Ok(())
+}
+
 /// Everything needed to continue a run bit for bit (a checkpoint), in caller order.
 #[derive(Clone, Debug)]
 pub struct Checkpoint {
@@ -153,6 +166,7 @@ impl Simulation {
     /// Validates the input and performs the first force evaluation.
     pub fn new(particles: Particles, params: Params, eos: Box<dyn Eos>, time: f64) -> Result<Self> {
         params.validate()?;
+        check_enough_neighbours(particles.len(), &params)?;
         if !time.is_finite() {
             return Err(EngineError::invalid(format!("start time must be finite, got {time}")));
         }
@@ -177,9 +191,12 @@ impl Simulation {
     pub fn restore(c: Checkpoint, params: Params, eos: Box<dyn Eos>) -> Result<Self> {
         params.validate()?;
         let n = c.particles.len();
+        check_enough_neighbours(n, &params)?;
         if c.acc_hydro.len() != n || c.acc_grav.len() != n || c.n_sph.len() != n {
             return Err(EngineError::invalid("checkpoint arrays have inconsistent lengths"));
         }
+        check_finite3("checkpoint acc_hydro", &c.acc_hydro)?;
+        check_finite3("checkpoint acc_grav", &c.acc_grav)?;
         if !(c.dt.is_finite() && c.dt > 0.0 && c.time.is_finite()) {
             return Err(EngineError::invalid(format!("checkpoint has invalid time {} or dt {}", c.time, c.dt)));
         }
@@ -279,6 +296,10 @@ impl Simulation {
         let dt = self.dt.min(dt_limit);
         if !(dt > 0.0) {
             return Err(EngineError::invalid(format!("step size must be > 0, got {dt}")));
+        }
+        if self.time + dt == self.time {
+            // t would not move: advance_to would never reach its end time
+            return Err(EngineError::Breakdown(format!("time step {dt} is below the resolution of t = {} (f64)", self.time)));
         }
         let t0 = Instant::now();
         let half = 0.5 * dt;
@@ -405,6 +426,10 @@ pub fn snapshot_hydro(
     }
     if let Some(i) = rho.iter().position(|&x| x <= 0.0) {
         return Err(EngineError::invalid(format!("densities[{i}] must be > 0, got {}", rho[i])));
+    }
+    // (a negative pressure is allowed: tension in other codes' equations of state)
+    if let Some(i) = sound.iter().position(|&x| x < 0.0) {
+        return Err(EngineError::invalid(format!("sound speeds[{i}] must be >= 0, got {}", sound[i])));
     }
     let mut p = particles.clone();
     let (order, keys) = morton_order(&p.pos);

@@ -52,7 +52,7 @@ fn parse_params(d: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
             "n_sph" => p.sph.n_sph = f()?,
             "h_alpha" => p.sph.h_alpha = f()?,
             "count" => {
-                let s: String = v.extract()?;
+                let s: String = v.extract().map_err(|_| PyValueError::new_err("parameter 'count' must be 'h' or '2h'"))?;
                 p.sph.count = match s.as_str() {
                     "h" => NeighbourCount::WithinH,
                     "2h" => NeighbourCount::Within2H,
@@ -68,7 +68,7 @@ fn parse_params(d: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
             "gravity" => p.gravity.enabled = b()?,
             "G" => p.gravity.g = f()?,
             "gravity_method" => {
-                let s: String = v.extract()?;
+                let s: String = v.extract().map_err(|_| PyValueError::new_err("parameter 'gravity_method' must be 'tree' or 'direct'"))?;
                 p.gravity.method = match s.as_str() {
                     "tree" => GravityMethod::Tree,
                     "direct" => GravityMethod::Direct,
