@@ -72,6 +72,7 @@ def test_snapshot_times_end_exactly_at_t_end():
     (["--x", "1", "--separation", "1.2"], "inside contact"),
     (["--x", "1", "--particles", "300"], "fewer than N_SPH"),
     (["--x", "1", "--particles", "300", "--mass-ratio", "1e-17"], "no particle number does"),
+    (["--x", "1", "--snapshot-every", "1e-9"], "at most 10000 are allowed"),
     ([], "give --x"),
     (["--config", "{toml}"], "give --x"),  # a file without x: x is not its default 1
     (["--config", "{toml}", "--x", "1", "--particles", "300"], "fewer than N_SPH"),

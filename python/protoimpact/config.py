@@ -24,6 +24,10 @@ from .polytrope import validate_gamma
 __all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError"]
 
 
+#: More snapshots than this is a mistake (the paper writes 15; 10,000 of 2,120 particles are 2 GB).
+MAX_SNAPSHOTS = 10_000
+
+
 class ConfigError(ValueError):
     """An invalid run configuration (the message names the key)."""
 
@@ -85,6 +89,9 @@ class RunConfig:
 
         for name in ("x", "separation", "target_mass", "t_end", "snapshot_every", "n_sph", "eta2", "relax_time", "damping_time", "check_time", "checkpoint_every"):
             positive(name)
+        if self.t_end / self.snapshot_every > MAX_SNAPSHOTS:  # each one a full HDF5 file
+            raise ConfigError(f"snapshot_every = {self.snapshot_every:g} t_P gives {self.t_end / self.snapshot_every:.3g} "
+                              f"snapshots up to t_end = {self.t_end:g}: at most {MAX_SNAPSHOTS} are allowed")
         if isinstance(self.h_max, bool) or not isinstance(self.h_max, (int, float)) or not self.h_max > 0:
             raise ConfigError(f"h_max must be > 0 (inf: no cap), got {self.h_max!r}")
         for name in ("alpha", "beta"):
