@@ -192,6 +192,27 @@ def long_reference(tmp_path_factory):
     return RunFolder(out), cfg
 
 
+def _third_snapshot_raises(runmod, exception):
+    """runmod.write_snapshot that raises ``exception`` in place of the third snapshot (to monkeypatch in)."""
+    calls = {"n": 0}
+    original_write = runmod.write_snapshot
+
+    def write_snapshot(path, snap):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise exception
+        return original_write(path, snap)
+
+    return write_snapshot
+
+
+def _compare_every_snapshot(a: RunFolder, b: RunFolder, keys):
+    for sa_path, sb_path in zip(a.snapshot_files(), b.snapshot_files(), strict=True):
+        sa, sb = read_snapshot(sa_path), read_snapshot(sb_path)
+        for key in keys:
+            np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{sb_path.name} {key}")
+
+
 def _wait_for(path, proc, timeout=120):
     t0 = time.monotonic()
     while not path.exists():
@@ -337,25 +358,13 @@ def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tm
 
             m.setattr(runmod.Simulation, "advance_to", advance_to)
         else:
-            original_write = runmod.write_snapshot
-            calls = {"n": 0}
-
-            def write_snapshot(path, snap):
-                calls["n"] += 1
-                if calls["n"] == 3:
-                    raise KeyboardInterrupt
-                return original_write(path, snap)
-
-            m.setattr(runmod, "write_snapshot", write_snapshot)
+            m.setattr(runmod, "write_snapshot", _third_snapshot_raises(runmod, KeyboardInterrupt))
         with pytest.raises(KeyboardInterrupt):
             start_run(small(), out, quiet=True)
     assert RunFolder(out).read_info()["status"] == "interrupted"
     resume_run(out, quiet=True)
     _compare_final_states(reference_run, RunFolder(out))
-    for a, b in zip(reference_run.snapshot_files(), RunFolder(out).snapshot_files(), strict=True):
-        sa, sb = read_snapshot(a), read_snapshot(b)
-        for key in ("positions", "velocities", "h", "density", "pressure", "acc_hydro"):
-            np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")
+    _compare_every_snapshot(reference_run, RunFolder(out), ("positions", "velocities", "h", "density", "pressure", "acc_hydro"))
 
 
 def test_a_crash_right_after_a_step_that_reaches_a_snapshot_time_resumes_identically(reference_run, tmp_path, monkeypatch):
@@ -369,16 +378,7 @@ def test_a_crash_right_after_a_step_that_reaches_a_snapshot_time_resumes_identic
     class Crash(BaseException):
         pass
 
-    calls = {"n": 0}
-    original_write = runmod.write_snapshot
-
-    def write_snapshot(path, snap):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise Crash
-        return original_write(path, snap)
-
-    monkeypatch.setattr(runmod, "write_snapshot", write_snapshot)
+    monkeypatch.setattr(runmod, "write_snapshot", _third_snapshot_raises(runmod, Crash))
     out = tmp_path / "r"
     with pytest.raises(Crash):
         start_run(small(checkpoint_every=1e-9), out, quiet=True)
@@ -386,10 +386,7 @@ def test_a_crash_right_after_a_step_that_reaches_a_snapshot_time_resumes_identic
     assert RunFolder(out).read_info()["status"] == "running"  # nobody marked it: a crash
     resume_run(out, quiet=True)
     _compare_final_states(reference_run, RunFolder(out))
-    for a, b in zip(reference_run.snapshot_files(), RunFolder(out).snapshot_files(), strict=True):
-        sa, sb = read_snapshot(a), read_snapshot(b)
-        for key in ("positions", "density", "pressure"):
-            np.testing.assert_array_equal(sa[key], sb[key], err_msg=f"{b.name} {key}")
+    _compare_every_snapshot(reference_run, RunFolder(out), ("positions", "density", "pressure"))
 
 
 def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(reference_run, tmp_path, monkeypatch):

@@ -129,10 +129,11 @@ class RunConfig:
             raise ConfigError(f"particles = {self.particles} gives the impactor {n_i} particles, fewer than "
                               f"N_SPH = {self.n_sph:g}: {advice}")
 
-    def particle_split(self) -> tuple[int, int]:
-        """(N_t, N_i) with N_t = round(N M_t / (M_t + M_i)) (SPEC §2)."""
-        n_t = int(round(self.particles / (1.0 + self.mass_ratio)))
-        return n_t, self.particles - n_t
+    def particle_split(self, n: int | None = None) -> tuple[int, int]:
+        """(N_t, N_i) with N_t = round(N M_t / (M_t + M_i)) (SPEC §2), for N = particles or n."""
+        n = self.particles if n is None else n
+        n_t = int(round(n / (1.0 + self.mass_ratio)))
+        return n_t, n - n_t
 
     def minimum_particles(self) -> int | None:
         """The smallest N that gives the impactor N_SPH particles (N_i ≈ N q/(1+q)), or None when
@@ -140,7 +141,7 @@ class RunConfig:
         q = self.mass_ratio
 
         def enough(n: int) -> bool:  # N_i(N) never decreases with N: bisect
-            return n - int(round(n / (1.0 + q))) >= self.n_sph
+            return self.particle_split(n)[1] >= self.n_sph
 
         low, high = 0, int((self.n_sph + 1.0) * (1.0 + q) / q) + 2
         if not enough(high):
