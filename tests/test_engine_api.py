@@ -96,6 +96,9 @@ def test_diagnostics_and_timers():
         (lambda a: a["masses"].__setitem__(2, -1.0), "masses[2]"),
         (lambda a: a["h"].__setitem__(1, 0.0), "smoothing lengths[1]"),
         (lambda a: a["h"].__setitem__(1, np.nan), "smoothing lengths[1]"),
+        # squared distances of 1e160 overflow to inf, and the SIMD 1/sqrt(r2) gave NaN
+        (lambda a: a["positions"].__setitem__((4, 2), 1e160), "positions[4]"),
+        (lambda a: a["h"].__setitem__(5, 1e120), "smoothing lengths[5]"),
     ],
 )
 def test_bad_values_name_the_problem(mutate, message):
@@ -176,6 +179,21 @@ def test_too_few_particles_for_n_sph_is_refused():
     state = {k: (v[:20] if isinstance(v, np.ndarray) and len(v) == 50 else v) for k, v in state.items()}
     with pytest.raises(ValueError, match="N_SPH"):
         engine.Simulation.restore(state, gamma=4.0, K=K4)
+
+
+@pytest.mark.parametrize("case", ["huge h", "coincident"])
+def test_neighbour_lists_growing_as_n_squared_are_refused_not_an_allocation_abort(case):
+    """Every particle listing every other (N² entries: 40 GB at 100,000 particles) used to
+    abort the process in the allocator; now it is an error naming the cause."""
+    pos, vel, m, h = ball(4000, seed=6)
+    if case == "huge h":
+        h = np.full_like(h, 10.0)  # ten times the body's radius
+    else:
+        pos = np.zeros_like(pos) + 1e-12 * pos  # all within 1e-12 of the centre
+    with pytest.raises(ValueError, match=r"neighbour lists exceed 8192000 entries \(2048 per particle"):
+        engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match="smoothing lengths are far too large"):
+        engine.hydro_accelerations(pos, vel, m, h, np.ones(4000), np.ones(4000), np.ones(4000))
 
 
 @pytest.mark.parametrize("key", ["acc_hydro", "acc_grav"])

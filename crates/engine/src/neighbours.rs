@@ -4,10 +4,21 @@
 //! of every pair term and the sphere n_SPH is counted in.  The lists are built once
 //! per step and reused by the density and force loops (DESIGN performance notes).
 
+use crate::error::{EngineError, Result};
 use crate::particles::Particles;
 use crate::tree::{box_box_dist2, Tree};
 use rayon::prelude::*;
 use crate::simd::{f64x8, load, recip, LANES};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// The most list entries `build` stores per particle on average: 64 N_SPH, at least
+/// 2,048.  Smoothing lengths that follow eq. 5 list a few N_SPH; far more means h far
+/// too large for the spacing or many particles at one position, where the lists grow
+/// as N² (40 GB at 100,000 particles) and the allocation would abort the process.
+pub fn list_budget(n: usize, n_sph: f64) -> usize {
+    let per_particle = (64.0 * n_sph).max(2048.0) as usize;
+    n.saturating_mul(per_particle)
+}
 
 /// Compressed neighbour lists: the neighbours of particle j are
 /// `indices[offsets[j]..offsets[j+1]]`, in tree order.
@@ -99,19 +110,29 @@ fn w_shape_x8(q: f64x8) -> f64x8 {
 /// gathers the particles of the leaves within its reach once (into contiguous
 /// arrays), then each particle tests them 8 at a time.  ρ_j includes the self term
 /// W(0, h_j) (eq. 4); n_SPH and n_2h exclude the particle itself.
-pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, DensityPass) {
+/// Stops with an error, before allocating it, when the lists would exceed `budget`
+/// entries (see `list_budget`).
+pub fn build(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Result<(NeighbourLists, DensityPass)> {
+    #[derive(Default)]
     struct GroupOut {
         counts: Vec<u32>,
         idx: Vec<u32>,
         rho: Vec<f64>,
         n_sph: Vec<u32>,
         n_2h: Vec<u32>,
+        /// the particle whose list took the total past the budget: (index, list length)
+        over: Option<(usize, usize)>,
     }
     let norm = 1.0 / (4.0 * std::f64::consts::PI);
+    let stored = AtomicUsize::new(0);
+    let over_budget = AtomicBool::new(false);
     let per_group: Vec<GroupOut> = tree
         .groups
         .par_iter()
         .map_init(Candidates::default, |cand: &mut Candidates, &g| {
+            if over_budget.load(Ordering::Relaxed) {
+                return GroupOut::default();
+            }
             let gn = &tree.nodes[g as usize];
             let h_g = gn.h_max;
             cand.clear();
@@ -132,7 +153,8 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, 
             }
             cand.pad();
             let m = gn.count as usize;
-            let mut out = GroupOut { counts: Vec::with_capacity(m), idx: Vec::new(), rho: Vec::with_capacity(m), n_sph: Vec::with_capacity(m), n_2h: Vec::with_capacity(m) };
+            let mut out = GroupOut { counts: Vec::with_capacity(m), rho: Vec::with_capacity(m), n_sph: Vec::with_capacity(m), n_2h: Vec::with_capacity(m), ..Default::default() };
+            let stored_before = stored.load(Ordering::Relaxed);
             let c = f64x8::splat;
             for j in gn.range() {
                 let xj = p.pos[j];
@@ -183,10 +205,30 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, 
                 // (saturating: a particle at a NaN position does not find itself)
                 out.n_sph.push(n_count.saturating_sub(1));
                 out.n_2h.push(n_two.saturating_sub(1));
+                // (stored_before may be stale: the exact test is the one after the group)
+                if stored_before + out.idx.len() > budget {
+                    break;
+                }
+            }
+            if stored.fetch_add(out.idx.len(), Ordering::Relaxed) + out.idx.len() > budget {
+                over_budget.store(true, Ordering::Relaxed);
+                // name the group's particle with the longest list
+                let (i, &len) = out.counts.iter().enumerate().max_by_key(|&(_, c)| *c).unwrap_or((0, &0));
+                out.over = Some((gn.range().start + i, len as usize));
             }
             out
         })
         .collect();
+    if let Some((j, len)) = per_group.iter().find_map(|g| g.over) {
+        return Err(EngineError::invalid(format!(
+            "neighbour lists exceed {budget} entries ({} per particle on average): the smoothing lengths are far \
+             too large for the particle spacing, or many particles share one position (e.g. particle {} lists \
+             {len} neighbours at h = {:e})",
+            budget / p.len().max(1),
+            p.id[j],
+            p.h[j]
+        )));
+    }
     let n = p.len();
     let total: usize = per_group.iter().map(|g| g.idx.len()).sum();
     let mut lists = NeighbourLists { offsets: Vec::with_capacity(n + 1), indices: Vec::with_capacity(total) };
@@ -202,7 +244,7 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64) -> (NeighbourLists, 
         dens.n_sph.extend_from_slice(&g.n_sph);
         dens.n_2h.extend_from_slice(&g.n_2h);
     }
-    (lists, dens)
+    Ok((lists, dens))
 }
 
 /// Brute-force O(N²) lists with the same criterion: the oracle for `build`.
@@ -240,7 +282,7 @@ mod tests {
             let (order, keys) = morton_order(&p.pos);
             p.permute(&order);
             let tree = Tree::build(&p, &keys, 8, 32);
-            let (lists, dens) = build(&tree, &p, count_factor);
+            let (lists, dens) = build(&tree, &p, count_factor, usize::MAX).unwrap();
             let brute = brute_force(&p, count_factor);
             let mut total = 0;
             for j in 0..p.len() {
@@ -260,5 +302,18 @@ mod tests {
                 assert_eq!(n2[j], dens.n_2h[j], "n_2h {j}");
             }
         }
+    }
+
+    #[test]
+    fn the_budget_is_exact_and_an_excess_is_an_error() {
+        let mut p = clustered_particles(3000, 5);
+        let (order, keys) = morton_order(&p.pos);
+        p.permute(&order);
+        let tree = Tree::build(&p, &keys, 8, 32);
+        let (lists, _) = build(&tree, &p, 2.0, usize::MAX).unwrap();
+        let total = lists.indices.len();
+        assert!(build(&tree, &p, 2.0, total).is_ok());
+        let err = build(&tree, &p, 2.0, total - 1).unwrap_err();
+        assert!(matches!(&err, EngineError::InvalidInput(m) if m.contains("neighbour lists exceed")), "{err}");
     }
 }

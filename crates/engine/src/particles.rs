@@ -55,9 +55,17 @@ impl Fields {
     }
 }
 
+/// The largest |coordinate| and smoothing length accepted: far beyond any physical
+/// system in any units, and small enough that squared distances (up to 12 × 1e200)
+/// stay finite — beyond ~1e154 they overflow to ∞ and the SIMD 1/√r² gives NaN.
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
 pub(crate) fn check_finite3(name: &str, v: &[Vec3]) -> Result<()> {
     if let Some(i) = v.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
         return Err(EngineError::invalid(format!("{name}[{i}] is not finite: {:?}", v[i])));
+    }
+    if let Some(i) = v.iter().position(|p| p.iter().any(|x| x.abs() > MAX_MAGNITUDE)) {
+        return Err(EngineError::invalid(format!("{name}[{i}] = {:?} has a component beyond ±{MAX_MAGNITUDE:e}", v[i])));
     }
     Ok(())
 }
@@ -88,6 +96,9 @@ impl Particles {
         check_finite3("velocities", &vel)?;
         check_positive("masses", &mass)?;
         check_positive("smoothing lengths", &h)?;
+        if let Some(i) = h.iter().position(|&x| x > MAX_MAGNITUDE) {
+            return Err(EngineError::invalid(format!("smoothing lengths[{i}] = {:e} is beyond {MAX_MAGNITUDE:e}", h[i])));
+        }
         let id = (0..n as u32).collect();
         Ok(Self { pos, vel, mass, h, tag, id })
     }

@@ -49,7 +49,7 @@ pub fn evaluate(
     eos: &dyn Eos,
     f: &mut Fields,
     timers: &mut Timers,
-) -> GravityStats {
+) -> Result<GravityStats> {
     let n = p.len();
     let (tree, order) = timed(&mut timers.tree, || {
         let (order, keys) = morton_order(&p.pos);
@@ -62,17 +62,17 @@ pub fn evaluate(
     let sp = &params.sph;
     let count_factor = sp.count.radius_factor();
     // The neighbour pass also sums the density (eq. 4) and the counts (eq. 5).
-    let lists: NeighbourLists = timed(&mut timers.neighbours, || {
+    let lists = timed(&mut timers.neighbours, || -> Result<NeighbourLists> {
         if sp.hydro {
-            let (lists, dens) = neighbours::build(&tree, p, count_factor);
+            let (lists, dens) = neighbours::build(&tree, p, count_factor, neighbours::list_budget(n, sp.n_sph))?;
             f.rho = dens.rho;
             f.n_sph = dens.n_sph;
             f.n_2h = dens.n_2h;
-            lists
+            Ok(lists)
         } else {
-            NeighbourLists { offsets: vec![0; n + 1], indices: vec![] }
+            Ok(NeighbourLists { offsets: vec![0; n + 1], indices: vec![] })
         }
-    });
+    })?;
     timed(&mut timers.density, || {
         if sp.hydro {
             sph::equation_of_state(eos, &f.rho, &mut f.pressure, &mut f.sound);
@@ -120,7 +120,7 @@ pub fn evaluate(
         }
     });
     timers.evaluations += 1;
-    stats
+    Ok(stats)
 }
 
 /// A running simulation: state, the last evaluation's fields, time and step size.
@@ -233,7 +233,7 @@ impl Simulation {
     }
 
     fn evaluate(&mut self, vel_visc: Option<&mut Vec<Vec3>>) -> Result<()> {
-        self.gravity_stats = evaluate(&mut self.particles, vel_visc, &self.params, self.eos.as_ref(), &mut self.fields, &mut self.timers);
+        self.gravity_stats = evaluate(&mut self.particles, vel_visc, &self.params, self.eos.as_ref(), &mut self.fields, &mut self.timers)?;
         let f = &self.fields;
         let bad = (0..self.particles.len()).into_par_iter().find_first(|&i| {
             !(f.acc_hydro[i].iter().chain(f.acc_grav[i].iter()).all(|x| x.is_finite()) && f.potential[i].is_finite())
@@ -436,7 +436,7 @@ pub fn snapshot_hydro(
     p.permute(&order);
     let tree = Tree::build(&p, &keys, params.tree.leaf_size, params.tree.group_size);
     let count_factor = params.sph.count.radius_factor();
-    let (lists, _) = neighbours::build(&tree, &p, count_factor);
+    let (lists, _) = neighbours::build(&tree, &p, count_factor, neighbours::list_budget(n, params.sph.n_sph))?;
     // p.id maps a sorted position to the caller's index.
     let by_id = |v: &[f64]| -> Vec<f64> { p.id.iter().map(|&i| v[i as usize]).collect() };
     let (rho_s, p_s, c_s) = (by_id(rho), by_id(pressure), by_id(sound));
