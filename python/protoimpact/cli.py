@@ -380,15 +380,15 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="x–y projection of a snapshot by origin, and its aggregate map")
     pl.add_argument("snapshot")
     pl.add_argument("--out", help="PNG file (default: next to the snapshot)")
-    pl.add_argument("--extent", type=float, default=None, help="half width of the projection in R_t (default: all)")
-    pl.add_argument("--map-extent", type=float, default=20.0, help="half width of the aggregate map in R_t")
+    pl.add_argument("--extent", type=float, default=None, help="half width of the projection in R⊕ (default: all)")
+    pl.add_argument("--map-extent", type=float, default=20.0, help="half width of the aggregate map in R⊕")
     pl.add_argument("--no-aggregates", action="store_true", help="skip the aggregate map")
     pl.set_defaults(func=cmd_plot)
 
     mv = sub.add_parser("movie", help="animated GIF of a run's snapshots")
     mv.add_argument("run_dir")
     mv.add_argument("--out", help="GIF file (default RUN_DIR/movie.gif)")
-    mv.add_argument("--extent", type=float, default=8.0, help="half width in R_t")
+    mv.add_argument("--extent", type=float, default=8.0, help="half width in R⊕")
     mv.add_argument("--fps", type=_positive_int, default=4, help="frames per second (default 4)")
     mv.set_defaults(func=cmd_movie)
     return p

@@ -33,8 +33,8 @@ def _projection(ax, pos, origin, extent: float | None, centre=None) -> None:
         ax.set_xlim(-extent, extent)
         ax.set_ylim(-extent, extent)
     ax.set_aspect("equal")
-    ax.set_xlabel("x [R_t]")
-    ax.set_ylabel("y [R_t]")
+    ax.set_xlabel("x [R⊕]")
+    ax.set_ylabel("y [R⊕]")
 
 
 def plot_projection(snapshot_path: str | Path, out: str | Path, extent: float | None = None) -> Path:
@@ -96,8 +96,8 @@ def plot_aggregate_map(analysis: dict[str, Any], positions: np.ndarray, out: str
     ax.set_xlim(-extent, extent)
     ax.set_ylim(-extent, extent)
     ax.set_aspect("equal")
-    ax.set_xlabel("x − x_c [R_t]")
-    ax.set_ylabel("y − y_c [R_t]")
+    ax.set_xlabel("x − x_c [R⊕]")
+    ax.set_ylabel("y − y_c [R⊕]")
     ax.set_title(f"t = {analysis['time'] / units.T_P:.2f} t_P — outcome: {analysis['outcome']}")
     ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
