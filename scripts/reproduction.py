@@ -157,6 +157,29 @@ def collect_resolution(sweeps: list[Path]) -> None:
         _write_csv("resolution.csv", columns, rows)
 
 
+SERIES_COLUMNS = ["particles", "time_tP", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e"]
+
+
+def collect_resolution_series(sweeps: list[Path]) -> None:
+    """Every snapshot of the resolution runs analysed → docs/reproduction/resolution-series.csv:
+    the three resolutions compared at equal times, including a run still in progress (the
+    212,000-particle one runs over several checkouts; its earlier snapshots keep the rows
+    committed for them)."""
+    from protoimpact.analysis import analyze_file
+
+    rows = _committed_csv("resolution-series.csv", ("particles", "time_tP"))
+    for sweep in sweeps:
+        for run in sorted((sweep / "runs").glob("*")):
+            for snap in sorted((run / "snapshots").glob("snapshot_*.hdf5")):
+                a = analyze_file(snap)
+                r = a["redistribution"]
+                rec = {"particles": a["n"], "time_tP": round(a["time"] / units.T_P, 4),
+                       "outcome": a["outcome"], **{k: r[k] for k in SERIES_COLUMNS[3:]}}
+                rows[_key(rec, ("particles", "time_tP"))] = rec
+    if rows:
+        _write_csv("resolution-series.csv", SERIES_COLUMNS, rows)
+
+
 def _fmt(v, spec=".3g"):
     return "—" if v is None else (format(v, spec) if isinstance(v, float) else str(v))
 
@@ -503,18 +526,48 @@ def render() -> str:
               "momentum at x = 0.5; 2,120 particles do not (Sec. 2.3; no numbers given).", ""]
     resolution = OUT / "resolution.csv"
     rows = {int(r["particles"]): r for r in csv.DictReader(resolution.open())} if resolution.exists() else {}
+    series, reached = _resolution_series()
     lines += ["| N | outcome | M_m | M_b | M_e | isolated | L_m | L_b | L_e |", "|---|---|---|---|---|---|---|---|---|"]
     for n in (2120, 21_200, 212_000):
         r = rows.get(n)
         if r:
             lines.append("| " + " | ".join([f"{n:,}", r["outcome"]] + [f"{float(r[k]):.3f}" for k in
                                              ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e")]) + " |")
+        elif n in reached:
+            lines.append(f"| {n:,} | running: at {reached[n]:g} t_P (the series below) | | | | | | | |")
         else:
             lines.append(f"| {n:,} | not run yet | | | | | | | |")
+    lines += series
     notes = OUT / "notes.md"
     lines += ["", "## Differences and what we found", ""]
     lines.append(notes.read_text() if notes.exists() else "(no notes yet)")
     return "\n".join(lines) + "\n"
+
+
+def _resolution_series() -> tuple[list[str], dict[int, float]]:
+    """The three resolutions at equal times (every snapshot analysed), so that a run still in
+    progress can be compared with the others as far as it has got; and the latest time each
+    particle number has reached."""
+    path = OUT / "resolution-series.csv"
+    if not path.exists():
+        return [], {}
+    by_time: dict[float, dict[int, dict]] = {}
+    for r in csv.DictReader(path.open()):
+        by_time.setdefault(float(r["time_tP"]), {})[int(r["particles"])] = r
+    ns = sorted({n for row in by_time.values() for n in row})
+    lines = ["", "The same runs analysed at every snapshot (M_m and L_m: the impactor's mass and angular momentum "
+             "in the central body; before contact the central body is the target alone).  A blank: that run has "
+             "not reached the time yet.", "",
+             "| t [t_P] | " + " | ".join(f"M_m {n:,} | L_m {n:,}" for n in ns) + " |",
+             "|---|" + "---|---|" * len(ns)]
+    for t in sorted(by_time):
+        cells = []
+        for n in ns:
+            r = by_time[t].get(n)
+            cells += [f"{float(r['M_m']):.3f}", f"{float(r['L_m']):.3f}"] if r else ["", ""]
+        lines.append(f"| {t:g} | " + " | ".join(cells) + " |")
+    reached = {n: max(t for t, row in by_time.items() if n in row) for n in ns}
+    return lines, reached
 
 
 def main() -> None:
@@ -547,6 +600,7 @@ def main() -> None:
     found = [p for p in args.resolution if (p / "catalog.sqlite").exists()]
     if found:
         collect_resolution(found)
+        collect_resolution_series(found)
     (ROOT / "docs" / "reproduction.md").write_text(render())
     print(ROOT / "docs" / "reproduction.md")
 

@@ -75,3 +75,17 @@ def test_implied_iv_v_boundary_inverts_table_3(script):
     rows.append({"x": "2.5", "status": "done", "outcome": "passing", "M_m": "0.0", "M_b": "0.0"})
     text = " ".join(script._implied_iv_v_boundary(rows))
     assert f"out to x = {(1 + 1.98) ** 0.5:.3f}" in text and "out to x = 1.540" in text
+
+
+def test_resolution_series_compares_equal_times_and_shows_a_run_in_progress(script, tmp_path, monkeypatch):
+    monkeypatch.setattr(script, "OUT", tmp_path)
+    rows = ["particles,time_tP,outcome,M_m,M_b,M_e,M_iso,L_m,L_b,L_e",
+            "21200,1.0,passing,0.0,0,0,0,0.0,0,0", "21200,2.0,merging,0.9,0,0,0.1,0.8,0,0",
+            "212000,1.0,passing,0.0,0,0,0,0.0,0,0"]
+    (tmp_path / "resolution-series.csv").write_text("\n".join(rows) + "\n")
+    lines, reached = script._resolution_series()
+    assert reached == {21200: 2.0, 212000: 1.0}
+    assert "| 2 | 0.900 | 0.800 |  |  |" in lines  # the larger run has not got there yet
+    assert any(line.startswith("| t [t_P] | M_m 21,200 | L_m 21,200 | M_m 212,000") for line in lines)
+    text = script.render()
+    assert "| 212,000 | running: at 1 t_P (the series below)" in text
