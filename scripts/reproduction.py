@@ -555,9 +555,10 @@ def _resolution_series() -> tuple[list[str], dict[int, float]]:
     for r in csv.DictReader(path.open()):
         by_time.setdefault(float(r["time_tP"]), {})[int(r["particles"])] = r
     ns = sorted({n for row in by_time.values() for n in row})
-    lines = ["", "The same runs analysed at every snapshot (M_m and L_m: the impactor's mass and angular momentum "
-             "in the central body; before contact the central body is the target alone).  A blank: that run has "
-             "not reached the time yet.", "",
+    lines = ["", "The same runs analysed at every snapshot (M_m and L_m: the fractions of the impactor's mass and "
+             "angular momentum that merge — in the central body or on orbits that hit it, Table 1 — so before "
+             "contact the whole impactor on its way in counts as merging).  A blank: that run has not reached "
+             "the time yet.", "",
              "| t [t_P] | " + " | ".join(f"M_m {n:,} | L_m {n:,}" for n in ns) + " |",
              "|---|" + "---|---|" * len(ns)]
     for t in sorted(by_time):
