@@ -157,25 +157,44 @@ def collect_resolution(sweeps: list[Path]) -> None:
         _write_csv("resolution.csv", columns, rows)
 
 
-SERIES_COLUMNS = ["particles", "time_tP", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e"]
+SERIES_COLUMNS = ["particles", "x", "time_tP", "status", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e"]
+SERIES_KEY = ("particles", "x", "time_tP")
 
 
-def collect_resolution_series(sweeps: list[Path]) -> None:
+def collect_resolution_series(sweeps: list[Path], reanalyze: bool = False) -> None:
     """Every snapshot of the resolution runs analysed → docs/reproduction/resolution-series.csv:
     the three resolutions compared at equal times, including a run still in progress (the
     212,000-particle one runs over several checkouts; its earlier snapshots keep the rows
-    committed for them)."""
+    committed for them).  A snapshot already in the file is not analysed again unless
+    ``reanalyze``; one that cannot be read is reported and skipped."""
     from protoimpact.analysis import analyze_file
+    from protoimpact.config import load_config
+    from protoimpact.run import RunFolder, snapshot_times
 
-    rows = _committed_csv("resolution-series.csv", ("particles", "time_tP"))
+    rows = _committed_csv("resolution-series.csv", SERIES_KEY)
     for sweep in sweeps:
-        for run in sorted((sweep / "runs").glob("*")):
-            for snap in sorted((run / "snapshots").glob("snapshot_*.hdf5")):
-                a = analyze_file(snap)
+        db = sqlite3.connect(f"file:{sweep / 'catalog.sqlite'}?mode=ro", uri=True)
+        runs = db.execute("SELECT folder, status FROM runs").fetchall()  # the sweep's current runs only
+        db.close()
+        for name, status in runs:
+            folder = RunFolder(sweep / "runs" / name)
+            if not folder.config.is_file():
+                continue  # adopted from a committed summary: no snapshots here
+            config = load_config(folder.config)
+            times = snapshot_times(config)
+            for snap in folder.snapshot_files():
+                key = (float(config.particles), float(config.x), round(times[int(snap.stem.split("_")[1])], 4))
+                if key in rows and not reanalyze:
+                    rows[key]["status"] = status
+                    continue
+                try:
+                    a = analyze_file(snap)
+                except Exception as exc:  # a damaged snapshot must not stop the document
+                    print(f"skipped {snap}: {exc}")
+                    continue
                 r = a["redistribution"]
-                rec = {"particles": a["n"], "time_tP": round(a["time"] / units.T_P, 4),
-                       "outcome": a["outcome"], **{k: r[k] for k in SERIES_COLUMNS[3:]}}
-                rows[_key(rec, ("particles", "time_tP"))] = rec
+                rows[key] = {"particles": config.particles, "x": config.x, "time_tP": key[2], "status": status,
+                             "outcome": a["outcome"], **{k: r[k] for k in SERIES_COLUMNS[5:]}}
     if rows:
         _write_csv("resolution-series.csv", SERIES_COLUMNS, rows)
 
@@ -534,7 +553,8 @@ def render() -> str:
             lines.append("| " + " | ".join([f"{n:,}", r["outcome"]] + [f"{float(r[k]):.3f}" for k in
                                              ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e")]) + " |")
         elif n in reached:
-            lines.append(f"| {n:,} | running: at {reached[n]:g} t_P (the series below) | | | | | | | |")
+            t, status = reached[n]
+            lines.append(f"| {n:,} | {status} at {t:g} t_P (the series below) | | | | | | | |")
         else:
             lines.append(f"| {n:,} | not run yet | | | | | | | |")
     lines += series
@@ -544,16 +564,17 @@ def render() -> str:
     return "\n".join(lines) + "\n"
 
 
-def _resolution_series() -> tuple[list[str], dict[int, float]]:
+def _resolution_series() -> tuple[list[str], dict[int, tuple[float, str]]]:
     """The three resolutions at equal times (every snapshot analysed), so that a run still in
     progress can be compared with the others as far as it has got; and the latest time each
-    particle number has reached."""
+    particle number has reached, with its run's status (x = 0.5 only: the study's one x)."""
     path = OUT / "resolution-series.csv"
     if not path.exists():
         return [], {}
     by_time: dict[float, dict[int, dict]] = {}
     for r in csv.DictReader(path.open()):
-        by_time.setdefault(float(r["time_tP"]), {})[int(r["particles"])] = r
+        if abs(float(r["x"]) - 0.5) < 1e-9:
+            by_time.setdefault(float(r["time_tP"]), {})[int(r["particles"])] = r
     ns = sorted({n for row in by_time.values() for n in row})
     lines = ["", "The same runs analysed at every snapshot (M_m and L_m: the fractions of the impactor's mass and "
              "angular momentum that merge — in the central body or on orbits that hit it, Table 1 — so before "
@@ -567,7 +588,10 @@ def _resolution_series() -> tuple[list[str], dict[int, float]]:
             r = by_time[t].get(n)
             cells += [f"{float(r['M_m']):.3f}", f"{float(r['L_m']):.3f}"] if r else ["", ""]
         lines.append(f"| {t:g} | " + " | ".join(cells) + " |")
-    reached = {n: max(t for t, row in by_time.items() if n in row) for n in ns}
+    reached = {}
+    for n in ns:
+        t = max(t for t, row in by_time.items() if n in row)
+        reached[n] = (t, by_time[t][n]["status"])
     return lines, reached
 
 
@@ -601,7 +625,7 @@ def main() -> None:
     found = [p for p in args.resolution if (p / "catalog.sqlite").exists()]
     if found:
         collect_resolution(found)
-        collect_resolution_series(found)
+        collect_resolution_series(found, reanalyze=args.reanalyze)
     (ROOT / "docs" / "reproduction.md").write_text(render())
     print(ROOT / "docs" / "reproduction.md")
 

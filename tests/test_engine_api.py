@@ -196,6 +196,16 @@ def test_neighbour_lists_growing_as_n_squared_are_refused_not_an_allocation_abor
         engine.hydro_accelerations(pos, vel, m, h, np.ones(4000), np.ones(4000), np.ones(4000))
 
 
+def test_neighbour_lists_past_their_budget_mid_run_are_a_breakdown():
+    # h far below the spacing (no neighbours) and allowed to grow 1e6-fold in one step: the
+    # second evaluation lists every pair — a state the run cannot go on from, not bad input
+    pos, vel, m, h = ball(4000, seed=7)
+    sim = engine.Simulation(pos, vel, m, np.full_like(h, 1e-4), gamma=4.0, K=K4, h_growth_max=1e6, gravity=False,
+                            dt_min=1e-300)  # lone particles: huge self-density, so a tiny first step
+    with pytest.raises(engine.BreakdownError, match=r"neighbour lists exceed .* at t = "):
+        sim.step(1)
+
+
 @pytest.mark.parametrize("key", ["acc_hydro", "acc_grav"])
 def test_a_checkpoint_with_non_finite_accelerations_is_refused(key):
     sim = engine.Simulation(*ball(50), gamma=4.0, K=K4)

@@ -79,13 +79,14 @@ def test_implied_iv_v_boundary_inverts_table_3(script):
 
 def test_resolution_series_compares_equal_times_and_shows_a_run_in_progress(script, tmp_path, monkeypatch):
     monkeypatch.setattr(script, "OUT", tmp_path)
-    rows = ["particles,time_tP,outcome,M_m,M_b,M_e,M_iso,L_m,L_b,L_e",
-            "21200,1.0,passing,0.0,0,0,0,0.0,0,0", "21200,2.0,merging,0.9,0,0,0.1,0.8,0,0",
-            "212000,1.0,passing,0.0,0,0,0,0.0,0,0"]
+    rows = ["particles,x,time_tP,status,outcome,M_m,M_b,M_e,M_iso,L_m,L_b,L_e",
+            "21200,0.5,1.0,done,passing,0.0,0,0,0,0.0,0,0", "21200,0.5,2.0,done,merging,0.9,0,0,0.1,0.8,0,0",
+            "21200,0.7,3.0,done,merging,0.9,0,0,0.1,0.8,0,0",  # another x: not the study's
+            "212000,0.5,1.0,running,passing,0.0,0,0,0,0.0,0,0"]
     (tmp_path / "resolution-series.csv").write_text("\n".join(rows) + "\n")
     lines, reached = script._resolution_series()
-    assert reached == {21200: 2.0, 212000: 1.0}
+    assert reached == {21200: (2.0, "done"), 212000: (1.0, "running")}
     assert "| 2 | 0.900 | 0.800 |  |  |" in lines  # the larger run has not got there yet
     assert any(line.startswith("| t [t_P] | M_m 21,200 | L_m 21,200 | M_m 212,000") for line in lines)
     text = script.render()
-    assert "| 212,000 | running: at 1 t_P (the series below)" in text
+    assert "| 212,000 | running at 1 t_P (the series below)" in text

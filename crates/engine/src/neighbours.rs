@@ -12,8 +12,9 @@ use crate::simd::{f64x8, load, recip, LANES};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The most list entries `build` stores per particle on average: 64 N_SPH, at least
-/// 2,048.  Smoothing lengths that follow eq. 5 list a few N_SPH; far more means h far
-/// too large for the spacing or many particles at one position, where the lists grow
+/// 2,048.  Smoothing lengths that follow eq. 5 list about N_SPH (n_SPH counted within 2h)
+/// or 8 N_SPH (within h, where the lists reach 2h): a margin of 64 or 8.  Far more means h
+/// far too large for the spacing or many particles at one position, where the lists grow
 /// as N² (40 GB at 100,000 particles) and the allocation would abort the process.
 pub fn list_budget(n: usize, n_sph: f64) -> usize {
     let per_particle = (64.0 * n_sph).max(2048.0) as usize;
@@ -120,8 +121,8 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Re
         rho: Vec<f64>,
         n_sph: Vec<u32>,
         n_2h: Vec<u32>,
-        /// the particle whose list took the total past the budget: (index, list length)
-        over: Option<(usize, usize)>,
+        /// the group's longest list: (particle index, length), named in the error
+        longest: (usize, usize),
     }
     let norm = 1.0 / (4.0 * std::f64::consts::PI);
     let stored = AtomicUsize::new(0);
@@ -199,7 +200,11 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Re
                         }
                     }
                 }
-                out.counts.push((out.idx.len() - before) as u32);
+                let len = out.idx.len() - before;
+                if len > out.longest.1 {
+                    out.longest = (j, len);
+                }
+                out.counts.push(len as u32);
                 out.rho.push(norm * rho.reduce_add());
                 // the particle itself is inside both spheres: do not count it
                 // (saturating: a particle at a NaN position does not find itself)
@@ -212,14 +217,13 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Re
             }
             if stored.fetch_add(out.idx.len(), Ordering::Relaxed) + out.idx.len() > budget {
                 over_budget.store(true, Ordering::Relaxed);
-                // name the group's particle with the longest list
-                let (i, &len) = out.counts.iter().enumerate().max_by_key(|&(_, c)| *c).unwrap_or((0, &0));
-                out.over = Some((gn.range().start + i, len as usize));
             }
             out
         })
         .collect();
-    if let Some((j, len)) = per_group.iter().find_map(|g| g.over) {
+    if over_budget.into_inner() {
+        // the longest list of the groups that ran: which groups ran depends on the threads
+        let (j, len) = per_group.iter().map(|g| g.longest).max_by_key(|&(_, len)| len).unwrap_or((0, 0));
         return Err(EngineError::invalid(format!(
             "neighbour lists exceed {budget} entries ({} per particle on average): the smoothing lengths are far \
              too large for the particle spacing, or many particles share one position (e.g. particle {} lists \

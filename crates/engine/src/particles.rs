@@ -64,6 +64,10 @@ pub(crate) fn check_finite3(name: &str, v: &[Vec3]) -> Result<()> {
     if let Some(i) = v.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
         return Err(EngineError::invalid(format!("{name}[{i}] is not finite: {:?}", v[i])));
     }
+    Ok(())
+}
+
+fn check_magnitude3(name: &str, v: &[Vec3]) -> Result<()> {
     if let Some(i) = v.iter().position(|p| p.iter().any(|x| x.abs() > MAX_MAGNITUDE)) {
         return Err(EngineError::invalid(format!("{name}[{i}] = {:?} has a component beyond ±{MAX_MAGNITUDE:e}", v[i])));
     }
@@ -94,6 +98,8 @@ impl Particles {
         }
         check_finite3("positions", &pos)?;
         check_finite3("velocities", &vel)?;
+        check_magnitude3("positions", &pos)?;
+        check_magnitude3("velocities", &vel)?;
         check_positive("masses", &mass)?;
         check_positive("smoothing lengths", &h)?;
         if let Some(i) = h.iter().position(|&x| x > MAX_MAGNITUDE) {

@@ -335,7 +335,13 @@ impl Simulation {
                 });
         }
         self.timers.integrate += t0.elapsed().as_secs_f64();
-        self.evaluate(Some(&mut v_pred))?;
+        // Mid-run, lists past their budget are a state the run cannot continue from, not
+        // bad input.  After any error here the state is half-stepped: do not continue or
+        // checkpoint it (the run layer keeps its last checkpoint).
+        self.evaluate(Some(&mut v_pred)).map_err(|e| match e {
+            EngineError::InvalidInput(m) => EngineError::Breakdown(format!("{m} at t = {}", self.time)),
+            e => e,
+        })?;
         let t1 = Instant::now();
         {
             let f = &self.fields;
