@@ -11,6 +11,7 @@ reported as far as it got):
     protoimpact sweep --x 0.05,0.6,0.7,1.35,1.75,2.5 --count h --out sweeps/paper-cases
                                                                  # the same cases, eq. 5 "within h"
     protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N   (N = 2120, 21200, 212000)
+    protoimpact sweep --x 0.5 --particles 2120 --seed S --out sweeps/seed-2120-sS   (S = 1, 2, 3, 4)
 
 1. collect: from the sweep folders that exist, the small result files are written to
    docs/reproduction/ (JSON, CSV, figures) — these are committed, snapshots are not; every
@@ -197,6 +198,48 @@ def collect_resolution_series(sweeps: list[Path], reanalyze: bool = False) -> No
                              "outcome": a["outcome"], **{k: r[k] for k in SERIES_COLUMNS[5:]}}
     if rows:
         _write_csv("resolution-series.csv", SERIES_COLUMNS, rows)
+
+
+ENSEMBLE_COLUMNS = ["particles", "x", "seed", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m"]
+
+
+def collect_seed_ensemble(sweeps: list[Path]) -> None:
+    """The x = 0.5 runs with other orientations of the body lattices (``--seed``; one sweep
+    folder per seed: protoimpact sweep --x 0.5 --particles N --seed S --out sweeps/seed-N-sS)
+    and the resolution runs (seed 0) → docs/reproduction/seed-ensemble.csv: the scatter of one
+    resolution's result, against which the resolutions' differences are measured."""
+    rows = _committed_csv("seed-ensemble.csv", ("particles", "x", "seed"))
+    for sweep in sweeps:
+        for r in _done_runs(sweep, with_folder=False):
+            rec = {**r, "seed": json.loads(r["config"])["seed"]}
+            rows[_key(rec, ("particles", "x", "seed"))] = rec
+    if rows:
+        _write_csv("seed-ensemble.csv", ENSEMBLE_COLUMNS, rows)
+
+
+def _seed_ensemble() -> list[str]:
+    path = OUT / "seed-ensemble.csv"
+    if not path.exists():
+        return []
+    by_n: dict[int, list[dict]] = {}
+    for r in csv.DictReader(path.open()):
+        if abs(float(r["x"]) - 0.5) < 1e-9:
+            by_n.setdefault(int(r["particles"]), []).append(r)
+    lines = []
+    for n, rows in sorted(by_n.items()):
+        if len(rows) < 2:
+            continue
+        rows.sort(key=lambda r: int(r["seed"]))
+        stats = []
+        for k in ("M_m", "L_m"):
+            v = [float(r[k]) for r in rows]
+            stats.append(f"{k} = {statistics.mean(v):.3f} ± {statistics.stdev(v):.3f} (range {min(v):.3f}–{max(v):.3f})")
+        lines += ["", f"{n:,} particles, the body lattices in {len(rows)} orientations (`--seed` "
+                  + ", ".join(r["seed"] for r in rows) + "): " + "; ".join(stats) + " (mean ± standard deviation).", "",
+                  "| seed | outcome | M_m | M_b | M_e | isolated | L_m |", "|---|---|---|---|---|---|---|"]
+        lines += ["| " + " | ".join([r["seed"], r["outcome"]] + [f"{float(r[k]):.3f}" for k in
+                                     ("M_m", "M_b", "M_e", "M_iso", "L_m")]) + " |" for r in rows]
+    return lines
 
 
 def _fmt(v, spec=".3g"):
@@ -557,6 +600,7 @@ def render() -> str:
             lines.append(f"| {n:,} | {status} at {t:g} t_P (the series below) | | | | | | | |")
         else:
             lines.append(f"| {n:,} | not run yet | | | | | | | |")
+    lines += _seed_ensemble()
     lines += series
     notes = OUT / "notes.md"
     lines += ["", "## Differences and what we found", ""]
@@ -603,6 +647,8 @@ def main() -> None:
                     help="the Table 2 cases with n_SPH counted within h")
     ap.add_argument("--resolution", nargs="*", type=Path,
                     default=sorted((ROOT / "sweeps").glob("resolution-*")), help="sweep folders of the resolution study")
+    ap.add_argument("--seeds", nargs="*", type=Path, default=sorted((ROOT / "sweeps").glob("seed-*")),
+                    help="sweep folders of x = 0.5 with other lattice orientations (--seed)")
     ap.add_argument("--reanalyze", action="store_true",
                     help="first re-run the analysis of every finished run with the current code (stop the sweeps first)")
     args = ap.parse_args()
@@ -622,6 +668,9 @@ def main() -> None:
         collect_time_sensitivity(args.sweep)
     if (args.literal / "catalog.sqlite").exists():
         collect_cases(args.literal, "table2-count-h", time_series=False)
+    ensemble = [p for p in [*args.resolution, *args.seeds] if (p / "catalog.sqlite").exists()]
+    if ensemble:
+        collect_seed_ensemble(ensemble)
     found = [p for p in args.resolution if (p / "catalog.sqlite").exists()]
     if found:
         collect_resolution(found)

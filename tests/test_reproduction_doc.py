@@ -90,3 +90,16 @@ def test_resolution_series_compares_equal_times_and_shows_a_run_in_progress(scri
     assert any(line.startswith("| t [t_P] | M_m 21,200 | L_m 21,200 | M_m 212,000") for line in lines)
     text = script.render()
     assert "| 212,000 | running at 1 t_P (the series below)" in text
+
+
+def test_seed_ensemble_gives_the_scatter_of_one_resolution(script, tmp_path, monkeypatch):
+    monkeypatch.setattr(script, "OUT", tmp_path)
+    rows = ["particles,x,seed,outcome,M_m,M_b,M_e,M_iso,L_m",
+            "2120,0.5,0,merging,0.90,0,0,0.10,0.85", "2120,0.5,1,merging,0.80,0,0,0.20,0.75",
+            "21200,0.5,0,merging,0.88,0,0,0.12,0.83"]  # one orientation: no scatter to give
+    (tmp_path / "seed-ensemble.csv").write_text("\n".join(rows) + "\n")
+    text = "\n".join(script._seed_ensemble())
+    # mean 0.85, sample standard deviation 0.0707
+    assert "2,120 particles, the body lattices in 2 orientations (`--seed` 0, 1): M_m = 0.850 ± 0.071" in text
+    assert "L_m = 0.800 ± 0.071 (range 0.750–0.850)" in text
+    assert "21,200" not in text
