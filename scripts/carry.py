@@ -13,8 +13,9 @@ checkpoint, which this script puts under ``carry/`` (committed) and puts back:
 
 ``save`` keeps, for every run that has a checkpoint and is not done, the three files
 ``protoimpact.run.resume_run`` reads (config.toml, run.json, checkpoint.h5 — not the snapshots),
-and every relaxation in progress (``.body-*.partial.h5``) and finished body in the cache; what
-is no longer unfinished is removed from ``carry/``.  ``restore`` never overwrites a file that is
+and, while a body relaxation is in progress (``.body-*.partial.h5``), it and the finished bodies
+in the cache (a run that has a checkpoint resumes without its bodies); what is no longer
+unfinished is removed from ``carry/``.  ``restore`` never overwrites a file that is
 already there (that one is newer).  Each save of a 212,000-particle checkpoint adds about 25 MB
 to the repository's history; the carry ends when the run does.
 """
@@ -55,7 +56,10 @@ def save() -> list[Path]:
             shutil.copy2(run / name, target / name)
             kept.append(target / name)
     bodies = sorted(cache_dir().glob("*.h5"))  # finished bodies and (dot files) relaxations in progress
-    if kept or any(p.name.endswith(".partial.h5") for p in bodies):  # the bodies matter only with work to resume
+    # Bodies matter only while one is still relaxing (the sweep then relaxes the rest of its
+    # runs' bodies too): a run with a checkpoint resumes without its bodies (the sweep skips
+    # them, runner._prepare_bodies), and the 200,000-particle target is 32 MB a save.
+    if any(p.name.endswith(".partial.h5") for p in bodies):
         (staging / "bodies").mkdir(parents=True, exist_ok=True)
         for p in bodies:
             shutil.copy2(p, staging / "bodies" / p.name)

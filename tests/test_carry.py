@@ -65,3 +65,13 @@ def test_save_with_nothing_unfinished_removes_the_carry(carry, tmp_path):
     (tmp_path / "sweeps" / "s" / "runs" / "going" / "run.json").write_text(json.dumps({"status": "done"}))
     assert carry.save() == [] and not (tmp_path / "carry").exists()
     assert carry.restore() == []
+
+
+def test_a_run_with_a_checkpoint_travels_without_its_bodies(carry, tmp_path):
+    # the sweep resumes it from the checkpoint and relaxes no body for it (runner._prepare_bodies)
+    _run(tmp_path / "sweeps", "going", "interrupted")
+    (tmp_path / "cache").mkdir()
+    (tmp_path / "cache" / "body-abc.h5").write_bytes(b"relaxed")
+    carry.save()
+    assert not (tmp_path / "carry" / "bodies").exists()
+    assert (tmp_path / "carry" / "sweeps" / "s" / "runs" / "going" / "checkpoint.h5").exists()
