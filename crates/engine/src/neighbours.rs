@@ -279,13 +279,19 @@ mod tests {
     use crate::sample::clustered_particles;
     use crate::tree::morton_order;
 
+    /// A clustered set in tree order, with its tree (leaves of 8, groups of 32).
+    fn sorted_with_tree(n: usize, seed: u64) -> (Particles, Tree) {
+        let mut p = clustered_particles(n, seed);
+        let (order, keys) = morton_order(&p.pos);
+        p.permute(&order);
+        let tree = Tree::build(&p, &keys, 8, 32);
+        (p, tree)
+    }
+
     #[test]
     fn tree_neighbours_equal_brute_force() {
         for &(count_factor, seed) in &[(1.0, 1u64), (2.0, 2u64)] {
-            let mut p = clustered_particles(6000, seed);
-            let (order, keys) = morton_order(&p.pos);
-            p.permute(&order);
-            let tree = Tree::build(&p, &keys, 8, 32);
+            let (p, tree) = sorted_with_tree(6000, seed);
             let (lists, dens) = build(&tree, &p, count_factor, usize::MAX).unwrap();
             let brute = brute_force(&p, count_factor);
             let mut total = 0;
@@ -310,10 +316,7 @@ mod tests {
 
     #[test]
     fn the_budget_is_exact_and_an_excess_is_an_error() {
-        let mut p = clustered_particles(3000, 5);
-        let (order, keys) = morton_order(&p.pos);
-        p.permute(&order);
-        let tree = Tree::build(&p, &keys, 8, 32);
+        let (p, tree) = sorted_with_tree(3000, 5);
         let (lists, _) = build(&tree, &p, 2.0, usize::MAX).unwrap();
         let total = lists.indices.len();
         assert!(build(&tree, &p, 2.0, total).is_ok());
