@@ -5,8 +5,8 @@ machine — or this one after its disk was reset — starts without them.  Finis
 their committed summaries (``protoimpact sweep --adopt docs/reproduction/sweep.csv``); a run or
 a body relaxation that needs more wall time than one machine session (the 212,000-particle run
 of the resolution study: its 200,000-particle target relaxes at 0.085 t_dyn per minute on 2 cores,
-about 2.5 h for the 13 t_dyn of relaxation and check, measured 3.1 h; its run advanced 0.018 t_P per
-minute alone at the start, 1.7 s a step: about 13.5 h for the 14.3 t_P) travels as its
+measured 3.1 h for the 13 t_dyn of relaxation and check; the run's own measured speed is in
+docs/reproduction/notes.md, "Resolution at x = 0.5": many hours) travels as its
 checkpoint, which this script puts under ``carry/`` (committed) and puts back:
 
     python scripts/carry.py save      # after stopping the sweeps: what resumes, into carry/
