@@ -169,9 +169,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     result = analyze_file(args.snapshot, params, impactor_ids=args.impactor_ids,
                           impactor_material=args.impactor_material, gamma=args.gamma, r_t=args.target_radius,
                           m_t=args.target_mass, l_ini=args.l_ini)
-    print(format_table(result))
-    if args.json:
+    if args.json:  # before the table: `protoimpact analyze … | head` must not lose the file
         write_json(result, args.json)
+    print(format_table(result))
     return 0
 
 
