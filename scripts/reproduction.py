@@ -623,20 +623,30 @@ def _resolution_series() -> tuple[list[str], dict[int, tuple[float, str]]]:
     lines = ["", "The same runs analysed at every snapshot (M_m and L_m: the fractions of the impactor's mass and "
              "angular momentum that merge — in the central body or on orbits that hit it, Table 1 — so before "
              "contact the whole impactor on its way in counts as merging).  A blank: that run has not reached "
-             "the time yet.", "",
-             "| t [t_P] | " + " | ".join(f"M_m {n:,} | L_m {n:,}" for n in ns) + " |",
-             "|---|" + "---|---|" * len(ns)]
-    for t in sorted(by_time):
-        cells = []
-        for n in ns:
-            r = by_time[t].get(n)
-            cells += [f"{float(r['M_m']):.3f}", f"{float(r['L_m']):.3f}"] if r else ["", ""]
-        lines.append(f"| {t:g} | " + " | ".join(cells) + " |")
+             "the time yet.", ""]
+    lines += _series_table(by_time, ns, ("M_m", "L_m"))
+    lines += ["", "And the fractions of the impactor's mass on bounded orbits and isolated, at the same times: "
+              "what a clump on its way back splashes out when it hits shows up here.", ""]
+    lines += _series_table(by_time, ns, ("M_b", "M_iso"))
     reached = {}
     for n in ns:
         t = max(t for t, row in by_time.items() if n in row)
         reached[n] = (t, by_time[t][n]["status"])
     return lines, reached
+
+
+def _series_table(by_time: dict[float, dict[int, dict]], ns: list[int], quantities: tuple[str, ...]) -> list[str]:
+    """One row per snapshot time, the given redistribution columns for every particle number."""
+    label = {"M_iso": "isolated"}
+    lines = ["| t [t_P] | " + " | ".join(f"{label.get(q, q)} {n:,}" for n in ns for q in quantities) + " |",
+             "|---|" + "---|" * (len(quantities) * len(ns))]
+    for t in sorted(by_time):
+        cells = []
+        for n in ns:
+            r = by_time[t].get(n)
+            cells += [f"{float(r[q]):.3f}" for q in quantities] if r else [""] * len(quantities)
+        lines.append(f"| {t:g} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def main() -> None:

@@ -88,6 +88,8 @@ def test_resolution_series_compares_equal_times_and_shows_a_run_in_progress(scri
     assert reached == {21200: (2.0, "done"), 212000: (1.0, "running")}
     assert "| 2 | 0.900 | 0.800 |  |  |" in lines  # the larger run has not got there yet
     assert any(line.startswith("| t [t_P] | M_m 21,200 | L_m 21,200 | M_m 212,000") for line in lines)
+    assert any(line.startswith("| t [t_P] | M_b 21,200 | isolated 21,200 | M_b 212,000") for line in lines)
+    assert "| 2 | 0.000 | 0.100 |  |  |" in lines  # bounded and isolated, the same times
     text = script.render()
     assert "| 212,000 | running at 1 t_P (the series below)" in text
 
