@@ -451,10 +451,10 @@ def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(s
         def flush(self):
             pass
 
-    monkeypatch.setattr("sys.stdout", ClosedPipe())
-    status = main(["analyze", str(snap), "--impactor-material", "401", "--target-radius", "1",
-                   "--target-mass", "1", "--json", str(out)])
-    monkeypatch.undo()
+    with monkeypatch.context() as patch:
+        patch.setattr("sys.stdout", ClosedPipe())
+        status = main(["analyze", str(snap), "--impactor-material", "401", "--target-radius", "1",
+                       "--target-mass", "1", "--json", str(out)])
     assert status != 0  # the broken pipe is reported, as an error
     saved = json.loads(out.read_text())
     assert saved["n"] == len(ps.masses) and len(saved["aggregates"]) == 3
