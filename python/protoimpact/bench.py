@@ -11,7 +11,6 @@ direct summation on a random sample of particles.
 
 from __future__ import annotations
 
-import json
 import multiprocessing as mp
 import resource
 import statistics
@@ -172,12 +171,12 @@ def write_json(rows: list[dict[str, Any]], path: str) -> None:
     import platform
     from . import __version__
 
+    from pathlib import Path
+    from .run import write_json_atomic
+
     doc = {"protoimpact_version": __version__, "machine": platform.machine(), "python": sys.version.split()[0],
            "cpu_count": os.cpu_count(), "results": rows}
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(doc, f, indent=2)
-    os.replace(tmp, path)
+    write_json_atomic(Path(path), doc)
 
 
 # --------------------------------------------------------------------------------------------

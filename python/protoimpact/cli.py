@@ -31,25 +31,27 @@ def _positive_int(text: str) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
+    # The JSON is written before the table is printed, and atomically, so that a closed stdout
+    # (`protoimpact bench --json out | head`) or a crash cannot lose what was measured.
     if args.analysis:
-        import json
+        from pathlib import Path
+        from .run import write_json_atomic
 
         rows = [bench.measure_analysis(n) for n in args.sizes]
+        if args.json:
+            write_json_atomic(Path(args.json), {"analysis": rows})
         print(f"{'N':>9} {'analysis s':>11} {'aggregates':>11} {'isolated':>9} {'central':>8}")
         for r in rows:
             print(f"{r['N']:>9} {r['analysis_s']:>11.3f} {r['aggregates']:>11} {r['isolated']:>9} {r['central']:>8}")
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump({"analysis": rows}, f, indent=2)
         return 0
     conventions = {"all": list(bench.CONVENTIONS), "both": ["paper", "2h"]}.get(args.convention, [args.convention])
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     rows = bench.run(args.sizes, conventions, args.steps, args.sample, progress=log)
-    print(bench.format_table(rows))
     if args.json:
         bench.write_json(rows, args.json)
         if not args.quiet:
             print(f"wrote {args.json}", file=sys.stderr)
+    print(bench.format_table(rows))
     return 0
 
 
