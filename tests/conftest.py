@@ -1,5 +1,5 @@
 """Shared fixtures: a per-session body cache, so tests never touch ~/.cache and relax each
-small body once."""
+small body once; and a stdout whose reader has gone."""
 
 import os
 
@@ -16,3 +16,25 @@ def _body_cache(tmp_path_factory):
         os.environ.pop("PROTOIMPACT_CACHE", None)
     else:
         os.environ["PROTOIMPACT_CACHE"] = old
+
+
+class _ClosedPipe:
+    """A stdout whose reader has gone, as in `protoimpact … --json out | head -1`."""
+
+    def write(self, text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def flush(self):
+        pass
+
+
+@pytest.fixture
+def with_closed_stdout(monkeypatch):
+    """Calls ``call(*args)`` with sys.stdout closed at the far end, and returns what it returns."""
+
+    def run(call, *args):
+        with monkeypatch.context() as patch:
+            patch.setattr("sys.stdout", _ClosedPipe())
+            return call(*args)
+
+    return run

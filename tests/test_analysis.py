@@ -435,7 +435,8 @@ def test_outcome_rules_in_order():
     assert outcome_state(_result(None, M_m=0.3)) == "undetermined"
 
 
-def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(synthetic, tmp_path, monkeypatch):
+def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(synthetic, tmp_path,
+                                                                               with_closed_stdout):
     """`protoimpact analyze snap --json out | head` closes stdout early; the file must survive."""
     from protoimpact.cli import main
 
@@ -444,17 +445,8 @@ def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(s
     _write_swift(snap, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)
     out = tmp_path / "result.json"
 
-    class ClosedPipe:
-        def write(self, text):
-            raise BrokenPipeError(32, "Broken pipe")
-
-        def flush(self):
-            pass
-
-    with monkeypatch.context() as patch:
-        patch.setattr("sys.stdout", ClosedPipe())
-        status = main(["analyze", str(snap), "--impactor-material", "401", "--target-radius", "1",
-                       "--target-mass", "1", "--json", str(out)])
+    status = with_closed_stdout(main, ["analyze", str(snap), "--impactor-material", "401", "--target-radius", "1",
+                                       "--target-mass", "1", "--json", str(out)])
     assert status != 0  # the broken pipe is reported, as an error
     saved = json.loads(out.read_text())
     assert saved["n"] == len(ps.masses) and len(saved["aggregates"]) == 3

@@ -45,25 +45,13 @@ def test_bench_json_has_the_agreed_keys(tmp_path, capsys):
     assert "step ms" in capsys.readouterr().out
 
 
-class _ClosedPipe:
-    """A stdout whose reader has gone, as in `protoimpact bench --json out | head -1`."""
-
-    def write(self, text):
-        raise BrokenPipeError(32, "Broken pipe")
-
-    def flush(self):
-        pass
-
-
 @pytest.mark.parametrize("argv, key", [
     (["bench", "--sizes", "600", "--steps", "2", "--sample", "50", "--quiet"], "results"),
     (["bench", "--analysis", "--sizes", "3000"], "analysis"),
 ])
-def test_bench_writes_its_json_even_when_the_table_cannot_be_printed(tmp_path, monkeypatch, argv, key):
+def test_bench_writes_its_json_even_when_the_table_cannot_be_printed(tmp_path, with_closed_stdout, argv, key):
     path = tmp_path / "bench.json"
-    with monkeypatch.context() as patch:
-        patch.setattr("sys.stdout", _ClosedPipe())
-        status = main(argv + ["--json", str(path)])
+    status = with_closed_stdout(main, argv + ["--json", str(path)])
     assert status != 0  # the broken pipe is reported, as an error
     rows = json.loads(path.read_text())[key]
     assert rows and all(r["N"] == int(argv[argv.index("--sizes") + 1]) for r in rows)
