@@ -182,11 +182,14 @@ def collect_resolution_series(sweeps: list[Path], reanalyze: bool = False) -> No
             if not folder.config.is_file():
                 continue  # adopted from a committed summary: no snapshots here
             config = load_config(folder.config)
+            run_key = (float(config.particles), float(config.x))
+            for key in rows:  # the status is the run's: also on rows whose snapshots are gone
+                if key[:2] == run_key:
+                    rows[key]["status"] = status
             times = snapshot_times(config)
             for snap in folder.snapshot_files():
-                key = (float(config.particles), float(config.x), round(times[int(snap.stem.split("_")[1])], 4))
+                key = (*run_key, round(times[int(snap.stem.split("_")[1])], 4))
                 if key in rows and not reanalyze:
-                    rows[key]["status"] = status
                     continue
                 try:
                     a = analyze_file(snap)

@@ -94,6 +94,30 @@ def test_resolution_series_compares_equal_times_and_shows_a_run_in_progress(scri
     assert "| 212,000 | running at 1 t_P (the series below)" in text
 
 
+def test_resolution_series_takes_the_runs_status_also_where_its_snapshots_are_gone(script, tmp_path, monkeypatch):
+    """A run resumed over several checkouts keeps the rows of snapshots deleted since; when it
+    finishes, those rows must say so too (they said "running" before this was fixed)."""
+    import sqlite3
+
+    monkeypatch.setattr(script, "OUT", tmp_path)
+    (tmp_path / "resolution-series.csv").write_text(
+        "particles,x,time_tP,status,outcome,M_m,M_b,M_e,M_iso,L_m,L_b,L_e\n"
+        "2120,0.5,1.0,running,passing,0.0,0,0,0,0.0,0,0\n"
+        "21200,0.5,1.0,running,passing,0.0,0,0,0,0.0,0,0\n")  # another run, not in this sweep
+    sweep = tmp_path / "sweep"
+    run = sweep / "runs" / "x0.5"
+    (run / "snapshots").mkdir(parents=True)  # no snapshot left
+    (run / "config.toml").write_text("x = 0.5\nparticles = 2120\n")
+    db = sqlite3.connect(sweep / "catalog.sqlite")
+    db.execute("CREATE TABLE runs (folder TEXT, status TEXT)")
+    db.execute("INSERT INTO runs VALUES ('x0.5', 'done')")
+    db.commit()
+    db.close()
+    script.collect_resolution_series([sweep])
+    statuses = [line.split(",")[3] for line in (tmp_path / "resolution-series.csv").read_text().splitlines()[1:]]
+    assert statuses == ["done", "running"]
+
+
 def test_seed_ensemble_gives_the_scatter_of_one_resolution(script, tmp_path, monkeypatch):
     monkeypatch.setattr(script, "OUT", tmp_path)
     rows = ["particles,x,seed,outcome,M_m,M_b,M_e,M_iso,L_m",
