@@ -169,9 +169,9 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 def write_json(rows: list[dict[str, Any]], path: str) -> None:
     import os
     import platform
-    from . import __version__
-
     from pathlib import Path
+
+    from . import __version__
     from .run import write_json_atomic
 
     doc = {"protoimpact_version": __version__, "machine": platform.machine(), "python": sys.version.split()[0],
