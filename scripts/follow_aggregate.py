@@ -46,12 +46,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("later", nargs="+", help="later snapshots of the same run")
     args = ap.parse_args(argv)
     from protoimpact import units
-    from protoimpact.analysis import analyze_file, load_particles
+    from protoimpact.analysis import analyze, analyze_file, load_particles
 
     try:
-        first = analyze_file(args.snapshot)
+        ps = load_particles(args.snapshot)  # read once: analysed, and its origins and masses used below
+        first = analyze(ps)
         idx = members(first, args.index)
-        ps = load_particles(args.snapshot)
         imp = idx[ps.origin[idx] == 1]
         weights = ps.masses[imp] / first["impactor_mass"]
         print(f"aggregate {args.index} at t = {first['time'] / units.T_P:.3f} t_P: {len(idx)} particles, "

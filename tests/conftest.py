@@ -1,7 +1,9 @@
 """Shared fixtures: a per-session body cache, so tests never touch ~/.cache and relax each
-small body once; and a stdout whose reader has gone."""
+small body once; a loader for the scripts/ entries; and a stdout whose reader has gone."""
 
+import importlib.util
 import os
+from pathlib import Path
 
 import pytest
 
@@ -16,6 +18,20 @@ def _body_cache(tmp_path_factory):
         os.environ.pop("PROTOIMPACT_CACHE", None)
     else:
         os.environ["PROTOIMPACT_CACHE"] = old
+
+
+@pytest.fixture(scope="session")
+def load_script():
+    """Imports ``scripts/<name>.py`` as a fresh module (the scripts are not part of the package)."""
+    scripts = Path(__file__).resolve().parent.parent / "scripts"
+
+    def load(name):
+        spec = importlib.util.spec_from_file_location(f"{name}_script", scripts / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
 
 
 class _ClosedPipe:

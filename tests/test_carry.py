@@ -1,20 +1,15 @@
 """scripts/carry.py: unfinished runs and body relaxations travel to the next checkout as their
 checkpoints, and come back without overwriting anything newer (issue 6)."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-
 
 @pytest.fixture
-def carry(tmp_path, monkeypatch):
-    spec = importlib.util.spec_from_file_location("carry_script", ROOT / "scripts" / "carry.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+def carry(tmp_path, monkeypatch, load_script):
+    module = load_script("carry")
     monkeypatch.setattr(module, "SWEEPS", tmp_path / "sweeps")
     monkeypatch.setattr(module, "CARRY", tmp_path / "carry")
     monkeypatch.setenv("PROTOIMPACT_CACHE", str(tmp_path / "cache"))
