@@ -148,7 +148,7 @@ def test_interrupted_relaxation_resumes_bit_for_bit(tmp_path, monkeypatch, stage
     monkeypatch.setenv("PROTOIMPACT_CACHE", str(cache))
     partial = cache / f".body-{req.digest()}.partial.h5"
     with monkeypatch.context() as m:
-        _interrupt_after(m, calls=15, stage_sim_time=0.0 if stage == "damped" else 2.0 * t_dyn)
+        _interrupt_after(m, calls=3, stage_sim_time=0.0 if stage == "damped" else 2.0 * t_dyn)
         with pytest.raises(KeyboardInterrupt):
             get_body(req)
     assert partial.exists() and not (cache / f"body-{req.digest()}.h5").exists()
@@ -185,7 +185,7 @@ def test_crashed_relaxation_goes_on_from_its_last_periodic_save(tmp_path, monkey
     plain = bodies.relax(req)
     partial = tmp_path / "partial.h5"
     with monkeypatch.context() as m:  # a crash (not Ctrl-C): only the periodic saves survive
-        _interrupt_after(m, calls=40, error=MemoryError)
+        _interrupt_after(m, calls=5, error=MemoryError)
         with pytest.raises(MemoryError):
             bodies.relax(req, partial=partial, save_every=0.0)
     assert partial.exists()

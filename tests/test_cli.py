@@ -41,7 +41,7 @@ def test_bench_json_has_the_agreed_keys(tmp_path, capsys):
                     "gravity_interactions_per_particle"):
             assert key in r
         assert r["N"] == 600 and r["step_s"] > 0 and r["gravity_rms_error"] < 1e-2
-        assert set(r["phases"]) == {"tree", "neighbours", "density", "hydro", "gravity", "integrate"}
+        assert set(r["phases"]) == {"tree", "neighbours", "eos", "hydro", "gravity", "integrate"}
     assert "step ms" in capsys.readouterr().out
 
 

@@ -70,9 +70,10 @@ def test_advance_to_hits_time_and_callback_can_stop():
     assert sim.advance_to(0.3, callback=lambda s: seen.append(s.time)) is True
     assert sim.time == 0.3
     assert seen == sorted(seen) and seen[-1] == 0.3
-    steps = sim.steps
+    steps, far_steps = sim.steps, sim.far_steps
     stopped = sim.advance_to(10.0, callback=lambda s: False)
-    assert stopped is False and sim.steps == steps + 1 and sim.time < 10.0
+    # the callback runs after each gravity step (one or more hydro steps)
+    assert stopped is False and sim.far_steps == far_steps + 1 and sim.steps > steps and sim.time < 10.0
 
 
 def test_diagnostics_and_timers():
@@ -206,7 +207,7 @@ def test_neighbour_lists_past_their_budget_mid_run_are_a_breakdown():
         sim.step(1)
 
 
-@pytest.mark.parametrize("key", ["acc_hydro", "acc_grav"])
+@pytest.mark.parametrize("key", ["acc_hydro", "acc_near", "acc_far"])
 def test_a_checkpoint_with_non_finite_accelerations_is_refused(key):
     sim = engine.Simulation(*ball(50), gamma=4.0, K=K4)
     state = sim.checkpoint()

@@ -20,6 +20,9 @@ from typing import Any
 
 import numpy as np
 
+#: The engine's phase timers (seconds), as `Simulation.timers()` names them.
+PHASES = ("tree", "neighbours", "eos", "hydro", "gravity", "integrate")
+
 CONVENTIONS = {
     "paper": {"count": "h", "n_sph": 32.0},
     "2h": {"count": "2h", "n_sph": 50.0},
@@ -65,16 +68,18 @@ def measure(n: int, convention: str, steps: int, sample: int) -> dict[str, Any]:
     sim.step(2)  # let h settle towards eq. 5's target
     sim.reset_timers()
     times = []
-    for _ in range(steps):
+    for _ in range(steps):  # gravity steps of one or more hydro steps: time per hydro step
         t0 = time.perf_counter()
+        before = sim.steps
         sim.step(1)
-        times.append(time.perf_counter() - t0)
+        times.append((time.perf_counter() - t0) / (sim.steps - before))
     timers = sim.timers()
-    phases = {k: timers[k] / steps for k in ("tree", "neighbours", "density", "hydro", "gravity", "integrate")}
+    hydro_steps = timers["evaluations"]
+    phases = {k: timers[k] / hydro_steps for k in PHASES}
     rng = np.random.default_rng(7)
     idx = rng.choice(n, size=min(sample, n), replace=False)
     acc_ref, _ = engine.direct_gravity(sim.positions, sim.masses, sim.h, 1.0, idx)
-    acc_tree = sim.acc_grav[idx]
+    acc_tree = sim.acc_grav[idx]  # near + far, both of the same positions after a gravity step
     err = np.linalg.norm(acc_tree - acc_ref, axis=1) / np.linalg.norm(acc_ref, axis=1)
     n_2h = sim.n_2h
     return {
@@ -82,10 +87,12 @@ def measure(n: int, convention: str, steps: int, sample: int) -> dict[str, Any]:
         "convention": convention,
         "count": conv["count"],
         "n_sph_target": conv["n_sph"],
-        "steps_timed": steps,
+        "steps_timed": hydro_steps,
+        "gravity_steps_timed": timers["gravity_evaluations"],
         "step_s": statistics.median(times),
         "step_s_min": min(times),
         "phases": phases,
+        "gravity_s": timers["gravity"] / max(timers["gravity_evaluations"], 1),
         "neighbours": float(n_2h.mean()),
         "neighbours_within_h": float(sim.n_sph.mean()) if conv["count"] == "h" else None,
         "gravity_interactions_per_particle": timers["gravity_cells_per_particle"] + timers["gravity_particles_per_particle"],
@@ -98,11 +105,22 @@ def measure(n: int, convention: str, steps: int, sample: int) -> dict[str, Any]:
     }
 
 
-def _child(args, queue):
+def _child(fn, args, queue):
     try:
-        queue.put(measure(*args))
+        queue.put(fn(*args))
     except BaseException as exc:  # report, never hang the parent
         queue.put({"error": repr(exc)})
+
+
+def _in_fresh_process(fn, args) -> dict[str, Any]:
+    """``fn(*args)`` in a spawned process, so that its peak memory is its own."""
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    proc = ctx.Process(target=_child, args=(fn, args, q))
+    proc.start()
+    row = _result_of(proc, q)
+    proc.join()
+    return row
 
 
 def _result_of(proc, q) -> dict[str, Any]:
@@ -122,18 +140,13 @@ def _result_of(proc, q) -> dict[str, Any]:
 
 
 def run(sizes: list[int], conventions: list[str], steps: int, sample: int, progress=None) -> list[dict[str, Any]]:
-    ctx = mp.get_context("spawn")
     rows = []
     for n in sizes:
         for conv in conventions:
             if progress:
                 progress(f"N = {n:,}, {conv} convention ...")
-            q = ctx.Queue()
             n_steps = steps if n <= 50_000 else max(3, steps // 4)
-            proc = ctx.Process(target=_child, args=((n, conv, n_steps, sample), q))
-            proc.start()
-            row = _result_of(proc, q)
-            proc.join()
+            row = _in_fresh_process(measure, (n, conv, n_steps, sample))
             if "error" in row:
                 raise RuntimeError(f"benchmark N={n} {conv} failed: {row['error']}")
             rows.append(row)
@@ -146,23 +159,24 @@ def run(sizes: list[int], conventions: list[str], steps: int, sample: int, progr
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
-    head = (f"{'N':>8} {'conv':>5} {'nb(2h)':>7} {'step ms':>8} {'tree':>6} {'neigh':>6} {'dens':>6} "
-            f"{'hydro':>6} {'grav':>6} {'integ':>6} {'g-int/p':>8} {'g-rms':>8} {'MiB':>7} {'thr':>3}")
+    head = (f"{'N':>8} {'conv':>5} {'nb(2h)':>7} {'step ms':>8} {'tree':>6} {'neigh':>6} {'eos':>6} "
+            f"{'hydro':>6} {'grav':>6} {'integ':>6} {'grav/ev':>8} {'g-int/p':>8} {'g-rms':>8} {'MiB':>7} {'thr':>3}")
     lines = [head, "-" * len(head)]
     for r in rows:
         p = r["phases"]
         lines.append(
             f"{r['N']:>8} {r['convention']:>5} {r['neighbours']:>7.1f} {1e3 * r['step_s']:>8.1f} "
-            f"{1e3 * p['tree']:>6.1f} {1e3 * p['neighbours']:>6.1f} {1e3 * p['density']:>6.1f} "
-            f"{1e3 * p['hydro']:>6.1f} {1e3 * p['gravity']:>6.1f} {1e3 * p['integrate']:>6.1f} "
-            f"{r['gravity_interactions_per_particle']:>8.0f} {r['gravity_rms_error']:>8.1e} "
-            f"{r['peak_rss_mib']:>7.0f} {r['threads']:>3}")
+            + " ".join(f"{1e3 * p[k]:>6.1f}" for k in PHASES)
+            + f" {1e3 * r['gravity_s']:>8.1f} {r['gravity_interactions_per_particle']:>8.0f} "
+            f"{r['gravity_rms_error']:>8.1e} {r['peak_rss_mib']:>7.0f} {r['threads']:>3}")
     for r in rows:
         for k, v in r.items():
             if k.startswith("cost_ratio_vs_"):
                 lines.append(f"cost ratio N={r['N']:,} / N={int(k.rsplit('_', 1)[1]):,} ({r['convention']}): {v:.2f}")
-    lines.append("phase columns: milliseconds per step; nb(2h): mean neighbours within 2h; "
-                 "g-int/p: gravity interactions per particle; g-rms: rms relative gravity error vs direct")
+    lines.append("step and phase columns: milliseconds per hydro step (the far field of gravity, evaluated every "
+                 "few hydro steps, amortised); grav/ev: milliseconds per far-field evaluation; nb(2h): mean "
+                 "neighbours within 2h; g-int/p: gravity interactions per particle; g-rms: rms relative error of "
+                 "the whole gravity (near + far) vs direct summation")
     return "\n".join(lines)
 
 
@@ -177,6 +191,49 @@ def write_json(rows: list[dict[str, Any]], path: str) -> None:
     doc = {"protoimpact_version": __version__, "machine": platform.machine(), "python": sys.version.split()[0],
            "cpu_count": os.cpu_count(), "results": rows}
     write_json_atomic(Path(path), doc)
+
+
+# --------------------------------------------------------------------------------------------
+# collision benchmark: a whole run of the engine (see protoimpact.collision_bench)
+# --------------------------------------------------------------------------------------------
+def _run_collision_file(path: str, t_end_tp: float) -> dict[str, Any]:
+    from . import collision_bench
+
+    return collision_bench.run(collision_bench.load_initial_conditions(path), t_end_tp)
+
+
+def measure_collision(x: float, n: int, t_end_tp: float, progress=None, **config: Any) -> dict[str, Any]:
+    """One collision (the run configuration of x, N and ``config``), from relaxed bodies (taken
+    from the cache, or relaxed first — not timed) to ``t_end_tp``, in a fresh process."""
+    import os
+    import tempfile
+
+    from . import collision_bench
+    from .config import RunConfig
+    from .run import build_initial_conditions
+
+    cfg = RunConfig(x=x, particles=n, t_end=t_end_tp, **config)
+    ic = build_initial_conditions(cfg, progress=progress)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "ic.npz")
+        collision_bench.save_initial_conditions(path, ic, cfg.engine_params(), {"x": x, "config": cfg.to_dict()})
+        if progress:
+            progress(f"collision x = {x:g}, N = {n:,}, to {t_end_tp:g} t_P ...")
+        row = _in_fresh_process(_run_collision_file, (path, t_end_tp))
+    if "error" in row:
+        raise RuntimeError(f"collision benchmark failed: {row['error']}")
+    return row
+
+
+def format_collision(row: dict[str, Any]) -> str:
+    p = row["phases"]
+    lines = [f"collision x = {row['x']:g}, N = {row['N']:,}, to {row['t_end_tP']:g} t_P, {row['threads']} threads: "
+             f"{row['wall_s']:.1f} s, {row['steps']:,} hydro steps ({row['ms_per_step']:.2f} ms each), "
+             f"{row['gravity_steps']:,} gravity steps",
+             "phases [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in p.items()),
+             f"momentum drift |ΔP|/Σm|v| {row['momentum_drift']:.2e} (largest at a t_P: {row['momentum_drift_max']:.2e}); "
+             f"L_z drift {row['angular_momentum_drift']:.2e}; peak memory {row['peak_rss_mib']:.0f} MiB"]
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------------------------

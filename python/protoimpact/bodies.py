@@ -54,7 +54,7 @@ __all__ = [
 
 #: Engine parameters that shape a body (the rest, like G, are fixed by the request).
 BODY_ENGINE_KEYS = ("n_sph", "h_alpha", "count", "h_growth_max", "h_max", "viscosity", "alpha", "beta",
-                    "eta2", "gravity_method", "theta", "courant", "accel")
+                    "eta2", "gravity_method", "theta", "far_ratio", "far_tolerance", "courant", "accel")
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     # The JSON is written before the table is printed, and atomically, so that a closed stdout
     # (`protoimpact bench --json out | head`) or a crash cannot lose what was measured.
+    if args.collision:
+        from pathlib import Path
+        from .run import write_json_atomic
+
+        log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+        row = bench.measure_collision(args.x, args.particles, args.t_end, progress=log)
+        if args.json:
+            write_json_atomic(Path(args.json), {"collision": row})
+        print(bench.format_collision(row))
+        return 0
     if args.analysis:
         from pathlib import Path
         from .run import write_json_atomic
@@ -303,6 +313,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--quiet", action="store_true", help="no progress messages")
     b.add_argument("--analysis", action="store_true",
                    help="time the aggregate analysis of a debris-like state instead of engine steps")
+    b.add_argument("--collision", action="store_true",
+                   help="time one whole collision (--x, --particles, --t-end) from relaxed bodies: wall time, "
+                        "steps, phases, momentum drift")
+    b.add_argument("--x", type=float, default=0.7, help="with --collision: r_min/(R_t + R_i) (default 0.7)")
+    b.add_argument("--particles", type=_positive_int, default=21_200,
+                   help="with --collision: particle number (default 21200)")
+    b.add_argument("--t-end", type=float, default=14.3, help="with --collision: end time in t_P (default 14.3)")
     b.set_defaults(func=cmd_bench)
 
     body = sub.add_parser("body", help="polytrope of a given mass: radius, K, central density and pressure, a(γ), b(γ)")

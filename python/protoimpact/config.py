@@ -28,6 +28,10 @@ __all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError"]
 MAX_SNAPSHOTS = 10_000
 
 
+#: Keys that 0.1.0 configurations do not have (see RunConfig.digest).
+ADDED_SINCE_0_1 = ("far_ratio", "far_tolerance")
+
+
 class ConfigError(ValueError):
     """An invalid run configuration (the message names the key)."""
 
@@ -60,6 +64,10 @@ class RunConfig:
     beta: float = 2.0
     eta2: float = 0.01
     theta: float = 0.5
+    # the far field of gravity takes at most far_ratio hydro steps per step, and changes by at
+    # most far_tolerance of its largest value between evaluations (docs/engine.md)
+    far_ratio: int = 16
+    far_tolerance: float = 0.01
     courant: float = 0.3
     accel: float = 0.3
     # relaxation of the bodies [dynamical times of each body]
@@ -113,7 +121,9 @@ class RunConfig:
                 raise ConfigError(f"{name} must be in (0, 1], got {getattr(self, name):g}")
         if self.count not in ("h", "2h"):
             raise ConfigError(f"count must be 'h' or '2h', got {self.count!r}")
-        for name in ("particles", "seed", "history_every"):
+        if not 0 < finite("far_tolerance") < 1:
+            raise ConfigError(f"far_tolerance must be in (0, 1), got {self.far_tolerance:g}")
+        for name in ("particles", "seed", "history_every", "far_ratio"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"{name} must be an integer, got {value!r}")
@@ -121,6 +131,8 @@ class RunConfig:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
         if self.history_every < 1:
             raise ConfigError(f"history_every must be >= 1, got {self.history_every}")
+        if not 1 <= self.far_ratio <= 1024:
+            raise ConfigError(f"far_ratio must be in 1..1024, got {self.far_ratio}")
         n_t, n_i = self.particle_split()
         if n_i < self.n_sph:
             enough = self.minimum_particles()
@@ -159,13 +171,18 @@ class RunConfig:
         r_t = Polytrope.from_mass(self.target_mass, gamma=self.gamma).radius
         return {"n_sph": float(self.n_sph), "count": self.count, "h_alpha": self.h_alpha,
                 "h_max": self.h_max * r_t, "alpha": self.alpha, "beta": self.beta, "eta2": self.eta2,
-                "theta": self.theta, "courant": self.courant, "accel": self.accel}
+                "theta": self.theta, "far_ratio": self.far_ratio, "far_tolerance": self.far_tolerance,
+                "courant": self.courant, "accel": self.accel}
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     def digest(self) -> str:
-        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()[:16]
+        """A hash of the configuration.  Keys added since 0.1.0 count only where they differ
+        from their default, so that a 0.1.0 run folder keeps its digest and can be resumed."""
+        default = RunConfig.__dataclass_fields__
+        data = {k: v for k, v in self.to_dict().items() if not (k in ADDED_SINCE_0_1 and v == default[k].default)}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
     def replace(self, **changes: Any) -> "RunConfig":
         return from_dict({**self.to_dict(), **changes})

@@ -4,31 +4,14 @@ Arrays go in and come out as numpy arrays in the caller's particle order
 (internally the engine keeps particles in tree order).  Units are whatever the
 caller uses with G given by ``params['G']`` (1 in protoimpact's internal units).
 
-Parameters (keyword arguments, the paper's values as defaults):
+Time stepping: one :meth:`Simulation.step` is a *gravity step* of several hydro steps
+(the far field of gravity is integrated with a longer step than the hydro forces and the
+near field; see docs/engine.md).  Positions, velocities and every field are synchronised
+between gravity steps, which is where callbacks run and checkpoints are taken.
 
-=================  =======  ===================================================
-name               default  meaning
-=================  =======  ===================================================
-hydro              True     pressure + viscosity forces
-n_sph              32       N_SPH of eq. 5
-h_alpha            0.2      h_α of eq. 5
-count              "h"      n_SPH counted within h (paper) or "2h"
-h_growth_max       2.0      largest growth factor of h per step
-h_max              inf      cap on h (length units)
-viscosity          True     Monaghan viscosity (eqs. 9–13)
-alpha, beta        1, 2     viscosity coefficients
-eta2               0.01     the 0.01 h² of eq. 10
-gravity            True     self-gravity
-G                  1.0      gravitational constant
-gravity_method     "tree"   "tree" (Barnes–Hut, quadrupoles) or "direct"
-theta              0.5      opening angle
-leaf_size          8        particles per tree leaf
-group_size         64       particles per interaction group
-courant, accel     0.3      time-step factors (Courant and √(h/|a|))
-dt_max             inf      largest step
-dt_min             1e-12    a smaller step is a breakdown (error)
-damping_time       inf      velocity damping time τ (relaxation only)
-=================  =======  ===================================================
+Parameters (keyword arguments, the paper's values as defaults) are declared once, in the
+engine (``crates/engine/src/params.rs``); the table below is generated from that
+declaration (:func:`parameters`).
 """
 
 from __future__ import annotations
@@ -44,8 +27,25 @@ BreakdownError = _core.BreakdownError
 
 ARRAY_NAMES = (
     "positions", "velocities", "masses", "h", "tags", "density", "pressure",
-    "sound_speed", "n_sph", "n_2h", "acc_hydro", "acc_grav", "potential", "max_mu",
+    "sound_speed", "n_sph", "n_2h", "acc_hydro", "acc_near", "acc_far", "acc_grav", "potential", "max_mu",
 )
+
+
+def parameters() -> list[tuple[str, str, Any, str]]:
+    """The engine's parameters: (name, kind, default, meaning) for each."""
+    return [tuple(p) for p in _core.parameters()]
+
+
+def _parameter_table() -> str:
+    rows = [(name, repr(default), doc) for name, _, default, doc in parameters()]
+    w0, w1 = max(len(r[0]) for r in rows), max(len("default"), *(len(r[1]) for r in rows))
+    w2 = max(len(r[2]) for r in rows)
+    line = f"{'=' * w0}  {'=' * w1}  {'=' * w2}"
+    body = [f"{a:<{w0}}  {b:<{w1}}  {c}" for a, b, c in rows]
+    return "\n".join([line, f"{'name':<{w0}}  {'default':<{w1}}  meaning", line, *body, line])
+
+
+__doc__ = (__doc__ or "") + "\n" + _parameter_table() + "\n"
 
 
 def _vec3(name: str, a: Any) -> np.ndarray:
@@ -98,23 +98,28 @@ class Simulation:
         self.gamma, self.K, self.params = float(gamma), float(K), dict(params)
         st = dict(state)
         n = len(np.asarray(st["masses"]))
-        for key in ("positions", "velocities", "acc_hydro", "acc_grav"):
+        for key in ("positions", "velocities", "acc_hydro", "acc_near", "acc_far"):
             st[key] = _vec3(key, st[key])
         for key in ("masses", "h"):
             st[key] = _vec1(key, st[key], n)
         st["tags"] = _vec1("tags", st["tags"], n, np.int32)
         st["n_sph"] = _vec1("n_sph", st["n_sph"], n, np.uint32)
-        st["time"], st["dt"], st["steps"] = float(st["time"]), float(st["dt"]), int(st["steps"])
+        st["order"] = _vec1("order", st["order"], n, np.uint32)
+        for key in ("time", "dt", "dt_far"):
+            st[key] = float(st[key])
+        st["steps"], st["far_steps"] = int(st["steps"]), int(st["far_steps"])
         self._sim = _core.Simulation.restore(st, gamma=self.gamma, k=self.K, params=self.params)
         return self
 
     def checkpoint(self) -> dict[str, Any]:
-        """The complete state (positions, velocities, h, last accelerations, n_SPH, time, dt)."""
+        """The complete state (positions, velocities, h, the last accelerations — hydro, near
+        and far gravity —, n_SPH, the tree order, time and both step sizes)."""
         return self._sim.checkpoint()
 
     def advance_to(self, t_end: float, callback: Callable[["Simulation"], Any] | None = None,
                    every: int = 1) -> bool:
-        """Steps to ``t_end``; ``callback(self)`` every ``every`` steps may return False to stop.
+        """Steps to ``t_end``; ``callback(self)`` every ``every`` gravity steps may return False
+        to stop.
 
         Returns True when ``t_end`` was reached.
         """
@@ -122,7 +127,7 @@ class Simulation:
         return self._sim.advance_to(float(t_end), cb, int(every))
 
     def step(self, n: int = 1) -> None:
-        """Takes ``n`` adaptive steps."""
+        """Takes ``n`` gravity steps (each of one or more adaptive hydro steps)."""
         self._sim.step(int(n))
 
     @property
@@ -136,7 +141,24 @@ class Simulation:
 
     @property
     def steps(self) -> int:
+        """Hydro steps taken."""
         return self._sim.steps
+
+    @property
+    def far_steps(self) -> int:
+        """Gravity steps taken (far-field evaluations after the first)."""
+        return self._sim.far_steps
+
+    @property
+    def dt_far(self) -> float:
+        """The gravity step the next :meth:`step` will take."""
+        return self._sim.dt_far
+
+    @property
+    def far_change(self) -> float:
+        """The rms change of the far-field acceleration over the last gravity step, over its
+        rms (``far_tolerance`` bounds it)."""
+        return self._sim.far_change
 
     def __len__(self) -> int:
         return len(self._sim)

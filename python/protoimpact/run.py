@@ -5,7 +5,8 @@ Run folder::
     config.toml          the full configuration (``protoimpact run --config`` reads it back)
     run.json             provenance and status: code version, threads, host, bodies' relaxation
                          reports, encounter, steps, wall time, time per phase
-    history.csv          energy, momentum and angular momentum every ``history_every`` steps
+    history.csv          energy, momentum and angular momentum about every ``history_every`` hydro steps
+                         (at the gravity step that completes them)
     checkpoint.h5        the latest complete engine state (bitwise restart)
     analysis.json        the aggregate analysis of the final snapshot (SPEC §5–7)
     snapshots/snapshot_NNNN.hdf5
@@ -436,7 +437,9 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
     at_snapshot = False  # advance_to reached times[index]; the snapshot is not written yet
 
     def record_history(s: Simulation) -> None:
-        if s.steps % config.history_every == 0 and history[-1][0] != s.steps:
+        # rows come between gravity steps (where the state is synchronised): the first after
+        # every history_every hydro steps
+        if s.steps - history[-1][0] >= config.history_every:
             history.append(_history_row(s))
 
     def write_reached_snapshot() -> None:

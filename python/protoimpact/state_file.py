@@ -8,24 +8,36 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["STATE_ARRAYS", "write_state", "read_state", "state_problem"]
+__all__ = ["STATE_ARRAYS", "STATE_SCALARS", "write_state", "read_state", "state_problem"]
 
-STATE_ARRAYS = ("positions", "velocities", "masses", "h", "tags", "acc_hydro", "acc_grav", "n_sph")
+STATE_ARRAYS = ("positions", "velocities", "masses", "h", "tags", "acc_hydro", "acc_near", "acc_far", "n_sph", "order")
+STATE_SCALARS = {"time": float, "dt": float, "dt_far": float, "steps": int, "far_steps": int}
 
 
 def write_state(group, state: dict[str, Any]) -> None:
     """Writes :meth:`Simulation.checkpoint` output into an (empty) h5py group."""
     for key in STATE_ARRAYS:
         group[key] = state[key]
-    group.attrs["time"] = state["time"]
-    group.attrs["dt"] = state["dt"]
-    group.attrs["steps"] = state["steps"]
+    for key in STATE_SCALARS:
+        group.attrs[key] = state[key]
 
 
 def read_state(group) -> dict[str, Any]:
-    """The state written by :func:`write_state` (KeyError if a part is missing)."""
+    """The state written by :func:`write_state` (KeyError if a part is missing).
+
+    A state of protoimpact 0.1.0, whose engine evaluated all of gravity every step, is read
+    as one whose far field is the whole of its gravity (near field 0, in the caller's order,
+    next gravity step = next hydro step): it continues correctly, though not bit for bit as
+    the 0.1.0 engine would have continued it; ``state["converted_from"]`` says so."""
+    if "acc_grav" in group and "acc_far" not in group:
+        state = {key: group[key][()] for key in STATE_ARRAYS if key in group}
+        n = len(state["masses"])
+        state.update(acc_far=group["acc_grav"][()], acc_near=np.zeros((n, 3)), order=np.arange(n, dtype=np.uint32),
+                     time=float(group.attrs["time"]), dt=float(group.attrs["dt"]), dt_far=float(group.attrs["dt"]),
+                     steps=int(group.attrs["steps"]), far_steps=0, converted_from="0.1.0")
+        return state
     state = {key: group[key][()] for key in STATE_ARRAYS}
-    state.update(time=float(group.attrs["time"]), dt=float(group.attrs["dt"]), steps=int(group.attrs["steps"]))
+    state.update({key: kind(group.attrs[key]) for key, kind in STATE_SCALARS.items()})
     return state
 
 

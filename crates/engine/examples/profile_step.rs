@@ -39,9 +39,9 @@ fn main() {
     let ms = |x: f64| 1e3 * x / steps as f64;
     let nb: f64 = sim.fields.n_2h.iter().map(|&x| x as f64).sum::<f64>() / n as f64;
     println!(
-        "N={n} {}: {:.1} ms/step | tree {:.1} neigh {:.1} dens {:.1} hydro {:.1} grav {:.1} integ {:.1} | nb2h {nb:.0} | grav cells {:.0} parts {:.0}",
+        "N={n} {}: {:.1} ms/step | tree {:.1} neigh {:.1} eos {:.1} hydro {:.1} grav {:.1} integ {:.1} | nb2h {nb:.0} | grav cells {:.0} parts {:.0}",
         convention,
-        1e3 * per, ms(t.tree), ms(t.neighbours), ms(t.density), ms(t.hydro), ms(t.gravity), ms(t.integrate),
+        1e3 * per, ms(t.tree), ms(t.neighbours), ms(t.eos), ms(t.hydro), ms(t.gravity), ms(t.integrate),
         sim.gravity_stats.cells_per_particle, sim.gravity_stats.particles_per_particle
     );
 }

@@ -1,91 +1,121 @@
 //! The M4 cubic B-spline kernel (paper eq. 3) and the Gingold–Monaghan softened mass
 //! M(q) (paper eq. 15, with the sign erratum of SPEC §4), plus the matching softened
-//! potential.  All functions take the pair distance `r` and the pair smoothing length
-//! `h` (SPEC §4: h_jk = (h_j + h_k)/2); the support is 2h.
+//! potential.  The functions take q = r/h with the pair smoothing length h (SPEC §4:
+//! h_jk = (h_j + h_k)/2); the support is q < 2.
+//!
+//! Each polynomial is one coefficient table (powers of q, lowest first), evaluated by one
+//! generic Horner function for a scalar `f64` or eight lanes (`f64x8`) alike (`simd::Real`),
+//! so that the scalar path, the SIMD pair loops and the tests all evaluate the same
+//! arithmetic.
 
+use crate::simd::Real;
 use std::f64::consts::PI;
 
 /// Kernel support radius in units of h.
 pub const SUPPORT: f64 = 2.0;
 
-/// W(r, h), eq. 3: 1/(4πh³)·{3q³ − 6q² + 4 (q<1); (2−q)³ (1≤q<2); 0}.
-#[inline(always)]
-pub fn w(r: f64, h: f64) -> f64 {
-    let q = r / h;
-    let norm = 1.0 / (4.0 * PI * h * h * h);
-    norm * w_shape(q)
-}
+/// Normalisation of eq. 3: W = W_NORM/h³ · w(q).
+pub const W_NORM: f64 = 1.0 / (4.0 * PI);
 
-/// The dimensionless shape of eq. 3 (without 1/(4πh³)).
+/// eq. 3, 0 ≤ q < 1: 4 − 6q² + 3q³.  (For 1 ≤ q < 2 it is (2 − q)³, and 0 beyond.)
+pub const W_INNER: [f64; 4] = [4.0, 0.0, -6.0, 3.0];
+/// d/dq of `W_INNER`: −12q + 9q².  (For 1 ≤ q < 2: −3(2 − q)².)
+pub const DW_INNER: [f64; 3] = [0.0, -12.0, 9.0];
+/// eq. 15, 0 ≤ q < 1: (4/3)q³ − (6/5)q⁵ + (1/2)q⁶.
+pub const M_INNER: [f64; 7] = [0.0, 0.0, 0.0, 4.0 / 3.0, 0.0, -6.0 / 5.0, 0.5];
+/// eq. 15, 1 ≤ q < 2, with the SPEC §4 erratum (−q⁶/6):
+/// −1/15 + (8/3)q³ − 3q⁴ + (6/5)q⁵ − (1/6)q⁶.  (M = 1 beyond.)
+pub const M_OUTER: [f64; 7] = [-1.0 / 15.0, 0.0, 0.0, 8.0 / 3.0, -3.0, 6.0 / 5.0, -1.0 / 6.0];
+/// Softened potential g(q) (see `softened_potential`), 0 ≤ q < 1:
+/// 7/5 − (2/3)q² + (3/10)q⁴ − (1/10)q⁵.
+pub const G_INNER: [f64; 6] = [7.0 / 5.0, 0.0, -2.0 / 3.0, 0.0, 3.0 / 10.0, -1.0 / 10.0];
+/// g(q), 1 ≤ q < 2, without its −1/(15q) term: 8/5 − (4/3)q² + q³ − (3/10)q⁴ + (1/30)q⁵.
+pub const G_OUTER: [f64; 6] = [8.0 / 5.0, 0.0, -4.0 / 3.0, 1.0, -3.0 / 10.0, 1.0 / 30.0];
+/// The coefficient of 1/q in g(q) for 1 ≤ q < 2.
+pub const G_OUTER_INV_Q: f64 = -1.0 / 15.0;
+
+/// Σ c_i q^i by Horner's rule.  Zero coefficients are skipped (the tables are constants,
+/// so the test folds away), which saves an addition each without changing a bit.
 #[inline(always)]
-pub fn w_shape(q: f64) -> f64 {
-    if q < 1.0 {
-        (3.0 * q - 6.0) * q * q + 4.0
-    } else if q < 2.0 {
-        let t = 2.0 - q;
-        t * t * t
-    } else {
-        0.0
+pub fn horner<T: Real, const N: usize>(q: T, c: &[f64; N]) -> T {
+    let mut acc = T::splat(c[N - 1]);
+    for i in (0..N - 1).rev() {
+        acc = if c[i] == 0.0 { acc * q } else { acc * q + T::splat(c[i]) };
     }
+    acc
 }
 
-/// dW/dr (r, h) = 1/(4πh⁴)·{9q² − 12q (q<1); −3(2−q)² (1≤q<2); 0}.
+/// The dimensionless shape w(q) of eq. 3 (W = w/(4πh³)).
 #[inline(always)]
-pub fn dw_dr(r: f64, h: f64) -> f64 {
-    let q = r / h;
-    let norm = 1.0 / (4.0 * PI * h * h * h * h);
-    norm * dw_shape(q)
+pub fn w_shape<T: Real>(q: T) -> T {
+    let t = (T::splat(2.0) - q).max(T::splat(0.0));
+    T::select(q.lt(T::splat(1.0)), horner(q, &W_INNER), t * t * t)
 }
 
-/// d(w_shape)/dq.
+/// dw/dq.
 #[inline(always)]
-pub fn dw_shape(q: f64) -> f64 {
-    if q < 1.0 {
-        (9.0 * q - 12.0) * q
-    } else if q < 2.0 {
-        let t = 2.0 - q;
-        -3.0 * t * t
-    } else {
-        0.0
-    }
+pub fn dw_shape<T: Real>(q: T) -> T {
+    let t = (T::splat(2.0) - q).max(T::splat(0.0));
+    T::select(q.lt(T::splat(1.0)), horner(q, &DW_INNER), T::splat(-3.0) * t * t)
 }
 
 /// Softened mass fraction M(q) of eq. 15 (the kernel's mass inside radius q·h), with
-/// the SPEC §4 erratum (−q⁶/6 in the outer branch) so that M is continuous at q = 1
-/// (M(1) = 19/30) and M(2) = 1.
+/// the SPEC §4 erratum, so that M is continuous at q = 1 (M(1) = 19/30) and M(2) = 1.
 #[inline(always)]
-pub fn softened_mass(q: f64) -> f64 {
-    if q < 1.0 {
-        let q3 = q * q * q;
-        q3 * (4.0 / 3.0 + q * q * (-6.0 / 5.0 + 0.5 * q))
-    } else if q < 2.0 {
-        let q3 = q * q * q;
-        -1.0 / 15.0 + q3 * (8.0 / 3.0 + q * (-3.0 + q * (6.0 / 5.0 - q / 6.0)))
-    } else {
-        1.0
-    }
+pub fn softened_mass<T: Real>(q: T) -> T {
+    let one = T::splat(1.0);
+    T::select(q.lt(one), horner(q, &M_INNER), T::select(q.lt(T::splat(2.0)), horner(q, &M_OUTER), one))
 }
 
-/// Dimensionless softened potential g(q) such that the potential of a unit mass at
-/// distance r is −g(r/h)/h; g(q) = 1/q for q ≥ 2 and dg/dq = −M(q)/q², so that the
-/// force −∇φ = −M(q)/r² r̂ is exactly the eq. 15 force (Price & Monaghan 2007, M4).
+/// Dimensionless softened potential g(q), given q and 1/q: the potential of a unit mass at
+/// distance r is −g(r/h)/h, with g(q) = 1/q for q ≥ 2 and dg/dq = −M(q)/q², so that the force
+/// −∇φ is exactly the eq. 15 force (Price & Monaghan 2007, M4).
 #[inline(always)]
-pub fn softened_potential(q: f64) -> f64 {
-    if q < 1.0 {
-        let q2 = q * q;
-        7.0 / 5.0 + q2 * (-2.0 / 3.0 + q2 * (3.0 / 10.0 - q / 10.0))
-    } else if q < 2.0 {
-        let q2 = q * q;
-        8.0 / 5.0 - 1.0 / (15.0 * q)
-            + q2 * (-4.0 / 3.0 + q * (1.0 + q * (-3.0 / 10.0 + q / 30.0)))
-    } else {
-        1.0 / q
-    }
+pub fn softened_potential<T: Real>(q: T, inv_q: T) -> T {
+    let outer = horner(q, &G_OUTER) + T::splat(G_OUTER_INV_Q) * inv_q;
+    T::select(q.lt(T::splat(1.0)), horner(q, &G_INNER), T::select(q.lt(T::splat(2.0)), outer, inv_q))
+}
+
+/// W(r, h), eq. 3.
+#[inline(always)]
+pub fn w(r: f64, h: f64) -> f64 {
+    W_NORM / (h * h * h) * w_shape(r / h)
+}
+
+/// dW/dr (r, h) = w'(q)/(4πh⁴).
+#[inline(always)]
+pub fn dw_dr(r: f64, h: f64) -> f64 {
+    W_NORM / (h * h * h * h) * dw_shape(r / h)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::f64x8;
+
+    /// The textbook branches of eq. 3 and eq. 15 (SPEC §4), written out independently of
+    /// the coefficient tables.
+    fn w_literal(q: f64) -> f64 {
+        if q < 1.0 {
+            1.0 - 1.5 * q * q + 0.75 * q * q * q
+        } else if q < 2.0 {
+            0.25 * (2.0 - q).powi(3)
+        } else {
+            0.0
+        }
+    }
+
+    #[test]
+    fn tables_equal_the_printed_branches() {
+        for i in 0..=300 {
+            let q = i as f64 * 0.01;
+            // eq. 3 as usually printed: W = (1/(π h³)) (1 − 3/2 q² + 3/4 q³ …)
+            assert!((w_shape(q) / 4.0 - w_literal(q)).abs() < 1e-14, "q={q}");
+        }
+        // eq. 15 at the points where the branches meet, from the printed fractions
+        assert!((softened_mass(1.0) - 19.0 / 30.0).abs() < 1e-15);
+        assert!((softened_mass(0.5) - (4.0 / 3.0 * 0.125 - 1.2 * 0.03125 + 0.5 * 0.015625)).abs() < 1e-15);
+    }
 
     /// ∫ W dV = 1 by Simpson's rule over the support.
     #[test]
@@ -146,14 +176,34 @@ mod tests {
 
     #[test]
     fn potential_is_consistent_with_force() {
+        let g = |q: f64| softened_potential(q, 1.0 / q);
         for i in 1..399 {
             let q = i as f64 * 0.01;
             let e = 1e-6;
-            let dg = (softened_potential(q + e) - softened_potential(q - e)) / (2.0 * e);
+            let dg = (g(q + e) - g(q - e)) / (2.0 * e);
             let expect = -softened_mass(q) / (q * q);
             assert!((dg - expect).abs() < 1e-7 * (1.0 + expect.abs()), "q={q}: {dg} vs {expect}");
         }
-        assert!((softened_potential(2.0) - 0.5).abs() < 1e-14);
-        assert!((softened_potential(1.0 - 1e-13) - softened_potential(1.0)).abs() < 1e-10);
+        assert!((g(2.0) - 0.5).abs() < 1e-14);
+        assert!((g(1.0 - 1e-13) - g(1.0)).abs() < 1e-10);
+        assert_eq!(softened_potential(0.0, f64::INFINITY), 7.0 / 5.0);
+    }
+
+    /// One table, two paths: every lane of the SIMD evaluation equals the scalar one bit for bit.
+    #[test]
+    fn simd_lanes_equal_scalar_bitwise() {
+        for i in 0..100 {
+            let qs: [f64; 8] = std::array::from_fn(|l| (i * 8 + l) as f64 * 0.0031);
+            let v = f64x8::from(qs);
+            let inv: [f64; 8] = std::array::from_fn(|l| 1.0 / qs[l]);
+            let (w8, d8, m8, g8) = (w_shape(v), dw_shape(v), softened_mass(v), softened_potential(v, f64x8::from(inv)));
+            for l in 0..8 {
+                let q = qs[l];
+                assert_eq!(w8.to_array()[l].to_bits(), w_shape(q).to_bits());
+                assert_eq!(d8.to_array()[l].to_bits(), dw_shape(q).to_bits());
+                assert_eq!(m8.to_array()[l].to_bits(), softened_mass(q).to_bits());
+                assert_eq!(g8.to_array()[l].to_bits(), softened_potential(q, inv[l]).to_bits());
+            }
+        }
     }
 }

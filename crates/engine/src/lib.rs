@@ -22,6 +22,6 @@ pub mod tree;
 pub use diagnostics::Diagnostics;
 pub use eos::{Eos, Polytrope};
 pub use error::{EngineError, Result};
-pub use params::{GravityMethod, GravityParams, NeighbourCount, Params, SphParams, StepParams, TreeParams};
+pub use params::{schema, GravityMethod, GravityParams, Kind, NeighbourCount, Params, Spec, SphParams, StepParams, TreeParams, Value};
 pub use particles::{Fields, Particles, Vec3};
 pub use simulation::{evaluate, hydro_accelerations, snapshot_hydro, Checkpoint, Simulation, Timers};

@@ -2,13 +2,24 @@
 //! r_jk < h_j + max((c − 1) h_j, h_k), where c is the counting-sphere factor (1 for
 //! "within h", 2 for "within 2h").  That covers the kernel support 2h_jk = h_j + h_k
 //! of every pair term and the sphere n_SPH is counted in.  The lists are built once
-//! per step and reused by the density and force loops (DESIGN performance notes).
+//! per step, with the density of eq. 4 and the counts of eq. 5 computed from the same
+//! distances, and reused by the force loop (DESIGN performance notes).
+//!
+//! The search narrows in three stages: each interaction group (≤ `group_size` particles)
+//! walks the tree once and gathers the particles of every leaf within its reach; each
+//! subgroup of ≤ `SUBGROUP` particles keeps the ones within its own reach; each particle tests those, eight at a
+//! time.  The lists are stored per group, each particle's list padded to a multiple of
+//! eight lanes with the particle's own index (a pair at distance 0 contributes nothing),
+//! so the force loop runs on whole SIMD chunks.  All buffers are kept and reused from one
+//! step to the next.
 
 use crate::error::{EngineError, Result};
+use crate::kernel::{self, W_NORM};
 use crate::particles::Particles;
-use crate::tree::{box_box_dist2, Tree};
+use crate::simd::{f64x8, load, Real, LANES};
+use crate::tree::{box_box_dist2, split_by_lengths, Node, Tree};
 use rayon::prelude::*;
-use crate::simd::{f64x8, load, recip, LANES};
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The most list entries `build` stores per particle on average: 64 N_SPH, at least
@@ -21,42 +32,83 @@ pub fn list_budget(n: usize, n_sph: f64) -> usize {
     n.saturating_mul(per_particle)
 }
 
-/// Compressed neighbour lists: the neighbours of particle j are
-/// `indices[offsets[j]..offsets[j+1]]`, in tree order.
+/// The reach of j towards k: pairs closer than this are listed.
+#[inline(always)]
+pub fn reach<T: Real>(h_j: T, h_k: T, count_factor: T) -> T {
+    h_j + ((count_factor - T::splat(1.0)) * h_j).max(h_k)
+}
+
+/// The reach of a search from particles with smoothing length up to `h_j` towards
+/// particles with `h_k`: the listing reach, and at least 2h_j, the sphere `n_2h` counts.
+#[inline(always)]
+fn search_reach<T: Real>(h_j: T, h_k: T, count_factor: T) -> T {
+    reach(h_j, h_k, count_factor).max(T::splat(2.0) * h_j)
+}
+
+/// The lists of one interaction group (particles `start .. start + lens.len()`).
 #[derive(Clone, Debug, Default)]
-pub struct NeighbourLists {
-    pub offsets: Vec<usize>,
+pub struct GroupLists {
+    pub start: usize,
+    /// Where each particle's padded list begins in `indices` (one more entry at the end).
+    pub offsets: Vec<u32>,
+    /// Each particle's number of neighbours (its list without the padding).
+    pub lens: Vec<u32>,
     pub indices: Vec<u32>,
 }
 
-impl NeighbourLists {
+impl GroupLists {
+    /// The padded list of the group's `local`-th particle (a multiple of `LANES` long).
     #[inline]
-    pub fn of(&self, j: usize) -> &[u32] {
-        &self.indices[self.offsets[j]..self.offsets[j + 1]]
+    pub fn padded(&self, local: usize) -> &[u32] {
+        &self.indices[self.offsets[local] as usize..self.offsets[local + 1] as usize]
+    }
+    /// The neighbours of the group's `local`-th particle.
+    #[inline]
+    pub fn of(&self, local: usize) -> &[u32] {
+        let s = self.offsets[local] as usize;
+        &self.indices[s..s + self.lens[local] as usize]
     }
     pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
+        self.lens.len()
     }
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.lens.is_empty()
+    }
+    fn clear(&mut self, start: usize) {
+        self.start = start;
+        self.offsets.clear();
+        self.lens.clear();
+        self.indices.clear();
+        self.offsets.push(0);
     }
 }
 
-/// The reach of j towards k: pairs closer than this are listed.
-#[inline(always)]
-pub fn reach(h_j: f64, h_k: f64, count_factor: f64) -> f64 {
-    h_j + ((count_factor - 1.0) * h_j).max(h_k)
-}
-
-/// What the neighbour pass computes besides the lists: the density of eq. 4 and the
-/// counts of eq. 5, from the same distances (DESIGN: gather once, reuse).
+/// The neighbour lists of all particles, by interaction group of the tree they were
+/// built on, in tree order.
 #[derive(Clone, Debug, Default)]
-pub struct DensityPass {
-    pub rho: Vec<f64>,
-    pub n_sph: Vec<u32>,
-    pub n_2h: Vec<u32>,
+pub struct NeighbourLists {
+    pub groups: Vec<GroupLists>,
 }
 
+impl NeighbourLists {
+    /// Lists for no particle (hydro off).
+    pub fn clear(&mut self) {
+        self.groups.clear();
+    }
+    /// The neighbours of particle j.
+    pub fn of(&self, j: usize) -> &[u32] {
+        let g = self.groups.partition_point(|g| g.start <= j) - 1;
+        self.groups[g].of(j - self.groups[g].start)
+    }
+    /// Number of listed pairs (without the padding).
+    pub fn total(&self) -> usize {
+        self.groups.iter().map(|g| g.lens.iter().map(|&l| l as usize).sum::<usize>()).sum()
+    }
+}
+
+/// Positions, h and masses of candidate particles, one array each (SIMD loads), padded
+/// to a multiple of `LANES` with far-away massless entries that match nothing.  The
+/// arrays only grow; `len` entries are in use.
 #[derive(Default)]
 struct Candidates {
     x: Vec<f64>,
@@ -65,165 +117,247 @@ struct Candidates {
     h: Vec<f64>,
     m: Vec<f64>,
     idx: Vec<u32>,
+    len: usize,
 }
 
 impl Candidates {
-    fn clear(&mut self) {
-        self.x.clear();
-        self.y.clear();
-        self.z.clear();
-        self.h.clear();
-        self.m.clear();
-        self.idx.clear();
-    }
-    fn push(&mut self, p: &Particles, k: usize) {
-        self.x.push(p.pos[k][0]);
-        self.y.push(p.pos[k][1]);
-        self.z.push(p.pos[k][2]);
-        self.h.push(p.h[k]);
-        self.m.push(p.mass[k]);
-        self.idx.push(k as u32);
-    }
-    /// Pads to a multiple of LANES with far-away massless entries that match nothing.
-    fn pad(&mut self) {
-        while self.x.len() % LANES != 0 {
-            self.x.push(f64::INFINITY);
-            self.y.push(0.0);
-            self.z.push(0.0);
-            self.h.push(1.0);
-            self.m.push(0.0);
-            self.idx.push(u32::MAX);
+    /// Empties the set, with room for `capacity` entries and the padding.
+    fn reset(&mut self, capacity: usize) {
+        self.len = 0;
+        let cap = capacity + LANES;
+        if self.x.len() < cap {
+            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.h, &mut self.m] {
+                v.resize(cap, 0.0);
+            }
+            self.idx.resize(cap, 0);
         }
     }
-}
-
-/// M4 kernel shape (eq. 3 without 1/4πh³) for 8 values of q, 0 beyond q = 2.
-#[inline(always)]
-fn w_shape_x8(q: f64x8) -> f64x8 {
-    let c = f64x8::splat;
-    let inner = (c(3.0) * q - c(6.0)) * q * q + c(4.0);
-    let t = (c(2.0) - q).max(f64x8::ZERO);
-    let outer = t * t * t;
-    q.simd_lt(f64x8::ONE).select(inner, outer)
-}
-
-/// Builds the lists with a group walk and computes the density pass: each group
-/// gathers the particles of the leaves within its reach once (into contiguous
-/// arrays), then each particle tests them 8 at a time.  ρ_j includes the self term
-/// W(0, h_j) (eq. 4); n_SPH and n_2h exclude the particle itself.
-/// Stops with an error, before allocating it, when the lists would exceed `budget`
-/// entries (see `list_budget`).
-pub fn build(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Result<(NeighbourLists, DensityPass)> {
-    #[derive(Default)]
-    struct GroupOut {
-        counts: Vec<u32>,
-        idx: Vec<u32>,
-        rho: Vec<f64>,
-        n_sph: Vec<u32>,
-        n_2h: Vec<u32>,
-        /// the group's longest list: (particle index, length), named in the error
-        longest: (usize, usize),
+    #[inline(always)]
+    fn put(&mut self, x: f64, y: f64, z: f64, h: f64, m: f64, idx: u32) {
+        let i = self.len;
+        self.x[i] = x;
+        self.y[i] = y;
+        self.z[i] = z;
+        self.h[i] = h;
+        self.m[i] = m;
+        self.idx[i] = idx;
+        self.len += 1;
     }
-    let norm = 1.0 / (4.0 * std::f64::consts::PI);
+    fn pad(&mut self) {
+        while self.len % LANES != 0 {
+            self.put(f64::INFINITY, 0.0, 0.0, 1.0, 0.0, u32::MAX);
+        }
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+}
+
+/// The search filters a group's candidates for each of its subtrees of at most this many
+/// particles (or leaves) before testing them particle by particle.
+const SUBGROUP: usize = 16;
+
+/// Per-thread search scratch, kept across steps.
+#[derive(Default)]
+struct Scratch {
+    /// the leaves within reach of the group: (first particle, count)
+    leaves: Vec<(u32, u32)>,
+    group: Candidates,
+    sub: Candidates,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// The particles of every leaf within reach of the box of `gn` (the group).
+fn gather_group_candidates(tree: &Tree, gn: &Node, p: &Particles, count_factor: f64, leaves: &mut Vec<(u32, u32)>, out: &mut Candidates) {
+    leaves.clear();
+    let mut total = 0;
+    let mut i = 0;
+    while i < tree.nodes.len() {
+        let n = &tree.nodes[i];
+        let r = search_reach(gn.h_max, n.h_max, count_factor);
+        if box_box_dist2(&gn.bmin, &gn.bmax, &n.bmin, &n.bmax) >= r * r {
+            i = n.next as usize;
+        } else if n.leaf {
+            leaves.push((n.start, n.count));
+            total += n.count as usize;
+            i = n.next as usize;
+        } else {
+            i += 1;
+        }
+    }
+    out.reset(total);
+    for &(start, count) in leaves.iter() {
+        for k in start as usize..(start + count) as usize {
+            let x = p.pos[k];
+            out.put(x[0], x[1], x[2], p.h[k], p.mass[k], k as u32);
+        }
+    }
+    out.pad();
+}
+
+/// The group's candidates within reach of the box of `node` (a subgroup).
+fn filter_candidates(node: &Node, group: &Candidates, count_factor: f64, out: &mut Candidates) {
+    out.reset(group.len());
+    let c = f64x8::splat;
+    let (lo, hi) = (node.bmin, node.bmax);
+    let (h_l, cf) = (c(node.h_max), c(count_factor));
+    for b in (0..group.len()).step_by(LANES) {
+        let r = b..b + LANES;
+        // distance from each candidate to the subgroup's box, per axis
+        let d = |v: f64x8, a: usize| (c(lo[a]) - v).max(v - c(hi[a])).max(f64x8::ZERO);
+        let (dx, dy, dz) = (d(load(&group.x[r.clone()]), 0), d(load(&group.y[r.clone()]), 1), d(load(&group.z[r.clone()]), 2));
+        let reach = search_reach(h_l, load(&group.h[r]), cf);
+        let mut bits = (dx * dx + dy * dy + dz * dz).simd_lt(reach * reach).to_bitmask();
+        while bits != 0 {
+            let i = b + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            out.put(group.x[i], group.y[i], group.z[i], group.h[i], group.m[i], group.idx[i]);
+        }
+    }
+    out.pad();
+}
+
+/// What one particle's search found.
+struct Found {
+    rho: f64,
+    n_sph: u32,
+    n_2h: u32,
+}
+
+/// Tests particle j against `cand`: appends its neighbours (and the padding) to `lists`,
+/// and returns ρ_j = Σ_k m_k W(r_jk, h_jk) over all k including j itself (eq. 4 with h_jk of
+/// eq. A.6), n_SPH (particles within c·h_j, eq. 5) and the number within 2h_j, both
+/// without j.
+fn search_particle(j: usize, p: &Particles, cand: &Candidates, count_factor: f64, lists: &mut GroupLists) -> Found {
+    let c = f64x8::splat;
+    let (xj, hj) = (p.pos[j], p.h[j]);
+    let (x0, y0, z0, h0) = (c(xj[0]), c(xj[1]), c(xj[2]), c(hj));
+    let (cf, count_r2, two_h2) = (c(count_factor), c((count_factor * hj) * (count_factor * hj)), c(4.0 * hj * hj));
+    let mut rho = f64x8::ZERO;
+    let (mut n_count, mut n_two) = (0u32, 0u32);
+    let before = lists.indices.len();
+    for b in (0..cand.len()).step_by(LANES) {
+        let r = b..b + LANES;
+        let dx = x0 - load(&cand.x[r.clone()]);
+        let dy = y0 - load(&cand.y[r.clone()]);
+        let dz = z0 - load(&cand.z[r.clone()]);
+        let hk = load(&cand.h[r.clone()]);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let rr = reach(h0, hk, cf);
+        let listed = r2.simd_lt(rr * rr).to_bitmask();
+        let within_2h = r2.simd_lt(two_h2).to_bitmask();
+        if listed | within_2h == 0 {
+            continue; // nothing to count, and every kernel term is exactly 0 (r ≥ 2h_jk)
+        }
+        n_count += r2.simd_lt(count_r2).to_bitmask().count_ones();
+        n_two += within_2h.count_ones();
+        if listed == 0 {
+            continue;
+        }
+        // eq. 4 with h_jk = (h_j + h_k)/2 (zero for the unlisted lanes, which lie beyond 2h_jk)
+        let hjk = c(0.5) * (h0 + hk);
+        let inv_h = hjk.recip();
+        let q = r2.sqrt() * inv_h;
+        rho += load(&cand.m[r]) * kernel::w_shape(q) * inv_h * inv_h * inv_h;
+        let mut bits = listed;
+        while bits != 0 {
+            let l = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let k = cand.idx[b + l];
+            if k as usize != j {
+                lists.indices.push(k);
+            }
+        }
+    }
+    let len = lists.indices.len() - before;
+    while (lists.indices.len() - before) % LANES != 0 {
+        lists.indices.push(j as u32);
+    }
+    lists.lens.push(len as u32);
+    lists.offsets.push(lists.indices.len() as u32);
+    // the particle itself is inside both spheres: do not count it
+    // (saturating: a particle at a NaN position does not find itself)
+    Found { rho: W_NORM * rho.reduce_add(), n_sph: n_count.saturating_sub(1), n_2h: n_two.saturating_sub(1) }
+}
+
+/// Builds the lists of every group of `tree` into `lists` (reusing its buffers) and
+/// computes the density pass into `rho`, `n_sph`, `n_2h` (tree order).  Stops with an
+/// error when the lists would exceed `budget` entries (see `list_budget`).
+pub fn build(
+    tree: &Tree,
+    p: &Particles,
+    count_factor: f64,
+    budget: usize,
+    lists: &mut NeighbourLists,
+    rho: &mut [f64],
+    n_sph: &mut [u32],
+    n_2h: &mut [u32],
+) -> Result<()> {
+    let lengths = || tree.groups.iter().map(|&g| tree.nodes[g as usize].count as usize);
+    lists.groups.resize_with(tree.groups.len(), GroupLists::default);
     let stored = AtomicUsize::new(0);
     let over_budget = AtomicBool::new(false);
-    let per_group: Vec<GroupOut> = tree
+    // the longest list each group made: (particle index, length), named in the error
+    let longest: Vec<(usize, usize)> = lists
         .groups
-        .par_iter()
-        .map_init(Candidates::default, |cand: &mut Candidates, &g| {
-            if over_budget.load(Ordering::Relaxed) {
-                return GroupOut::default();
-            }
+        .par_iter_mut()
+        .zip(tree.groups.par_iter())
+        .zip(split_by_lengths(rho, lengths()).into_par_iter())
+        .zip(split_by_lengths(n_sph, lengths()).into_par_iter())
+        .zip(split_by_lengths(n_2h, lengths()).into_par_iter())
+        .map(|((((out, &g), rho_g), ns_g), n2_g)| {
             let gn = &tree.nodes[g as usize];
-            let h_g = gn.h_max;
-            cand.clear();
-            let mut i = 0;
-            while i < tree.nodes.len() {
-                let n = &tree.nodes[i];
-                let r = reach(h_g, n.h_max, count_factor);
-                if box_box_dist2(&gn.bmin, &gn.bmax, &n.bmin, &n.bmax) >= r * r {
-                    i = n.next as usize;
-                } else if n.leaf {
-                    for k in n.range() {
-                        cand.push(p, k);
-                    }
-                    i = n.next as usize;
-                } else {
-                    i += 1;
-                }
+            out.clear(gn.start as usize);
+            if over_budget.load(Ordering::Relaxed) {
+                return (0, 0);
             }
-            cand.pad();
-            let m = gn.count as usize;
-            let mut out = GroupOut { counts: Vec::with_capacity(m), rho: Vec::with_capacity(m), n_sph: Vec::with_capacity(m), n_2h: Vec::with_capacity(m), ..Default::default() };
+            let mut longest = (gn.start as usize, 0);
             let stored_before = stored.load(Ordering::Relaxed);
-            let c = f64x8::splat;
-            for j in gn.range() {
-                let xj = p.pos[j];
-                let hj = p.h[j];
-                let (x0, y0, z0, h0) = (c(xj[0]), c(xj[1]), c(xj[2]), c(hj));
-                let count_r2 = c((count_factor * hj) * (count_factor * hj));
-                let two_h2 = c(4.0 * hj * hj);
-                let extra = c((count_factor - 1.0) * hj);
-                let mut rho = f64x8::ZERO;
-                let mut n_count = 0u32;
-                let mut n_two = 0u32;
-                let before = out.idx.len();
-                for b in (0..cand.x.len()).step_by(LANES) {
-                    let r = b..b + LANES;
-                    let dx = x0 - load(&cand.x[r.clone()]);
-                    let dy = y0 - load(&cand.y[r.clone()]);
-                    let dz = z0 - load(&cand.z[r.clone()]);
-                    let hk = load(&cand.h[r.clone()]);
-                    let r2 = dx * dx + dy * dy + dz * dz;
-                    // listed: r < h_j + max((c−1) h_j, h_k)  (see `reach`)
-                    let rr = h0 + extra.max(hk);
-                    let listed = r2.simd_lt(rr * rr).to_bitmask();
-                    if listed == 0 {
-                        // nothing of these 8 is listed, so nothing is inside 2h_jk (the kernel
-                        // adds exactly 0) or inside the counting sphere: skip the arithmetic
+            let mut listed = 0usize;
+            SCRATCH.with(|s| {
+                let Scratch { leaves, group: group_cand, sub: sub_cand } = &mut *s.borrow_mut();
+                gather_group_candidates(tree, gn, p, count_factor, leaves, group_cand);
+                let end = gn.next as usize;
+                let mut i = g as usize;
+                while i < end {
+                    let sub = &tree.nodes[i];
+                    if !sub.leaf && sub.count as usize > SUBGROUP {
+                        i += 1;
                         continue;
                     }
-                    n_count += r2.simd_lt(count_r2).to_bitmask().count_ones();
-                    n_two += (listed & r2.simd_lt(two_h2).to_bitmask()).count_ones();
-                    // eq. 4 with h_jk = (h_j + h_k)/2
-                    let hjk = c(0.5) * (h0 + hk);
-                    let inv_h = recip(hjk);
-                    let q = r2.sqrt() * inv_h;
-                    rho += load(&cand.m[r.clone()]) * w_shape_x8(q) * inv_h * inv_h * inv_h;
-                    let mut bits = listed;
-                    while bits != 0 {
-                        let l = bits.trailing_zeros() as usize;
-                        bits &= bits - 1;
-                        let k = cand.idx[b + l];
-                        if k as usize != j {
-                            out.idx.push(k);
+                    filter_candidates(sub, group_cand, count_factor, sub_cand);
+                    for j in sub.range() {
+                        let found = search_particle(j, p, sub_cand, count_factor, out);
+                        let local = j - gn.start as usize;
+                        rho_g[local] = found.rho;
+                        ns_g[local] = found.n_sph;
+                        n2_g[local] = found.n_2h;
+                        let len = *out.lens.last().unwrap() as usize;
+                        listed += len;
+                        if len > longest.1 {
+                            longest = (j, len);
                         }
                     }
+                    // (stored_before may be stale: the exact test is the one after the group)
+                    if stored_before + listed > budget {
+                        break;
+                    }
+                    i = sub.next as usize;
                 }
-                let len = out.idx.len() - before;
-                if len > out.longest.1 {
-                    out.longest = (j, len);
-                }
-                out.counts.push(len as u32);
-                out.rho.push(norm * rho.reduce_add());
-                // the particle itself is inside both spheres: do not count it
-                // (saturating: a particle at a NaN position does not find itself)
-                out.n_sph.push(n_count.saturating_sub(1));
-                out.n_2h.push(n_two.saturating_sub(1));
-                // (stored_before may be stale: the exact test is the one after the group)
-                if stored_before + out.idx.len() > budget {
-                    break;
-                }
-            }
-            if stored.fetch_add(out.idx.len(), Ordering::Relaxed) + out.idx.len() > budget {
+            });
+            if stored.fetch_add(listed, Ordering::Relaxed) + listed > budget {
                 over_budget.store(true, Ordering::Relaxed);
             }
-            out
+            longest
         })
         .collect();
     if over_budget.into_inner() {
         // the longest list of the groups that ran: which groups ran depends on the threads
-        let (j, len) = per_group.iter().map(|g| g.longest).max_by_key(|&(_, len)| len).unwrap_or((0, 0));
+        let (j, len) = longest.iter().copied().max_by_key(|&(_, len)| len).unwrap_or((0, 0));
+        lists.clear();
         return Err(EngineError::invalid(format!(
             "neighbour lists exceed {budget} entries ({} per particle on average): the smoothing lengths are far \
              too large for the particle spacing, or many particles share one position (e.g. particle {} lists \
@@ -233,22 +367,7 @@ pub fn build(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Re
             p.h[j]
         )));
     }
-    let n = p.len();
-    let total: usize = per_group.iter().map(|g| g.idx.len()).sum();
-    let mut lists = NeighbourLists { offsets: Vec::with_capacity(n + 1), indices: Vec::with_capacity(total) };
-    let mut dens = DensityPass { rho: Vec::with_capacity(n), n_sph: Vec::with_capacity(n), n_2h: Vec::with_capacity(n) };
-    lists.offsets.push(0);
-    for g in per_group {
-        for c in g.counts {
-            let last = *lists.offsets.last().unwrap();
-            lists.offsets.push(last + c as usize);
-        }
-        lists.indices.extend_from_slice(&g.idx);
-        dens.rho.extend_from_slice(&g.rho);
-        dens.n_sph.extend_from_slice(&g.n_sph);
-        dens.n_2h.extend_from_slice(&g.n_2h);
-    }
-    Ok((lists, dens))
+    Ok(())
 }
 
 /// Brute-force O(N²) lists with the same criterion: the oracle for `build`.
@@ -288,11 +407,20 @@ mod tests {
         (p, tree)
     }
 
+    fn build_all(tree: &Tree, p: &Particles, count_factor: f64, budget: usize) -> Result<(NeighbourLists, Vec<f64>, Vec<u32>, Vec<u32>)> {
+        let n = p.len();
+        let (mut lists, mut rho, mut ns, mut n2) = (NeighbourLists::default(), vec![0.0; n], vec![0; n], vec![0; n]);
+        build(tree, p, count_factor, budget, &mut lists, &mut rho, &mut ns, &mut n2)?;
+        Ok((lists, rho, ns, n2))
+    }
+
+    /// Lists, counts (within c·h and within 2h) and density against brute force over all
+    /// pairs, for both conventions; the padding of each list is its own index.
     #[test]
     fn tree_neighbours_equal_brute_force() {
         for &(count_factor, seed) in &[(1.0, 1u64), (2.0, 2u64)] {
             let (p, tree) = sorted_with_tree(6000, seed);
-            let (lists, dens) = build(&tree, &p, count_factor, usize::MAX).unwrap();
+            let (lists, rho, ns, n2) = build_all(&tree, &p, count_factor, usize::MAX).unwrap();
             let brute = brute_force(&p, count_factor);
             let mut total = 0;
             for j in 0..p.len() {
@@ -300,27 +428,65 @@ mod tests {
                 a.sort_unstable();
                 assert_eq!(a, brute[j], "particle {j}, factor {count_factor}");
                 total += a.len();
+                // brute-force counts and density (eq. 4 with h_jk, self term included)
+                let (hj, xj) = (p.h[j], p.pos[j]);
+                let (mut c1, mut c2, mut dens) = (0u32, 0u32, 0.0);
+                for k in 0..p.len() {
+                    let r = ((xj[0] - p.pos[k][0]).powi(2) + (xj[1] - p.pos[k][1]).powi(2) + (xj[2] - p.pos[k][2]).powi(2)).sqrt();
+                    if k != j {
+                        c1 += (r < count_factor * hj) as u32;
+                        c2 += (r < 2.0 * hj) as u32;
+                    }
+                    dens += p.mass[k] * kernel::w(r, 0.5 * (hj + p.h[k]));
+                }
+                assert_eq!(ns[j], c1, "n_sph {j}");
+                assert_eq!(n2[j], c2, "n_2h {j}, factor {count_factor}");
+                assert!((rho[j] - dens).abs() <= 1e-12 * dens, "rho {j}: {} vs {dens}", rho[j]);
             }
             assert!(total > 10 * p.len(), "test set too sparse: {total}");
-            // The fused SIMD density equals the scalar density over the lists (eq. 4).
-            let n = p.len();
-            let (mut rho, mut ns, mut n2) = (vec![0.0; n], vec![0u32; n], vec![0u32; n]);
-            crate::sph::density(&p, &lists, count_factor, &mut rho, &mut ns, &mut n2);
-            for j in 0..n {
-                assert!((rho[j] - dens.rho[j]).abs() <= 1e-12 * rho[j], "rho {j}: {} vs {}", rho[j], dens.rho[j]);
-                assert_eq!(ns[j], dens.n_sph[j], "n_sph {j}");
-                assert_eq!(n2[j], dens.n_2h[j], "n_2h {j}");
+            for g in &lists.groups {
+                for local in 0..g.len() {
+                    let padded = g.padded(local);
+                    assert_eq!(padded.len() % LANES, 0);
+                    assert!(padded[g.lens[local] as usize..].iter().all(|&k| k as usize == g.start + local));
+                }
             }
         }
+    }
+
+    /// With count = "h" the lists reach h_j + h_k only; particles inside 2h_j with a smaller
+    /// h are still counted in n_2h (they used to be missed: 1,328 of 2,120 particles low).
+    #[test]
+    fn n_2h_counts_unlisted_particles() {
+        let (p, tree) = sorted_with_tree(3000, 4);
+        let (lists, _, _, n2) = build_all(&tree, &p, 1.0, usize::MAX).unwrap();
+        let more = (0..p.len()).filter(|&j| n2[j] as usize > lists.of(j).len()).count();
+        assert!(more > 100, "the test set should have particles with neighbours of smaller h: {more}");
     }
 
     #[test]
     fn the_budget_is_exact_and_an_excess_is_an_error() {
         let (p, tree) = sorted_with_tree(3000, 5);
-        let (lists, _) = build(&tree, &p, 2.0, usize::MAX).unwrap();
-        let total = lists.indices.len();
-        assert!(build(&tree, &p, 2.0, total).is_ok());
-        let err = build(&tree, &p, 2.0, total - 1).unwrap_err();
+        let (lists, ..) = build_all(&tree, &p, 2.0, usize::MAX).unwrap();
+        let total = lists.total();
+        assert!(build_all(&tree, &p, 2.0, total).is_ok());
+        let err = build_all(&tree, &p, 2.0, total - 1).unwrap_err();
         assert!(matches!(&err, EngineError::InvalidInput(m) if m.contains("neighbour lists exceed")), "{err}");
+    }
+
+    /// Reused buffers give the same lists as fresh ones.
+    #[test]
+    fn rebuilding_into_used_lists_is_the_same() {
+        let (p, tree) = sorted_with_tree(2000, 6);
+        let (mut lists, mut rho, mut ns, mut n2) = build_all(&tree, &p, 2.0, usize::MAX).unwrap();
+        let (p2, tree2) = sorted_with_tree(3000, 7);
+        let (fresh, ..) = build_all(&tree2, &p2, 2.0, usize::MAX).unwrap();
+        rho.resize(3000, 0.0);
+        ns.resize(3000, 0);
+        n2.resize(3000, 0);
+        build(&tree2, &p2, 2.0, usize::MAX, &mut lists, &mut rho, &mut ns, &mut n2).unwrap();
+        for j in 0..p2.len() {
+            assert_eq!(lists.of(j), fresh.of(j));
+        }
     }
 }

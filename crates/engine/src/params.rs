@@ -84,11 +84,17 @@ pub struct GravityParams {
     /// farthest corner) is used as a multipole when b < θ·d, d the distance from the
     /// centre of mass to the nearest point of the receiving group's box.
     pub theta: f64,
+    /// Largest number of hydro steps per evaluation of the far field of gravity (the
+    /// multiple-time-step scheme of `simulation`); 1 evaluates all of gravity every step.
+    pub far_ratio: usize,
+    /// Largest rms change of the far-field acceleration between two of its evaluations, as a
+    /// fraction of its rms: the step controller's bound.
+    pub far_tolerance: f64,
 }
 
 impl Default for GravityParams {
     fn default() -> Self {
-        Self { enabled: true, g: 1.0, method: GravityMethod::Tree, theta: 0.5 }
+        Self { enabled: true, g: 1.0, method: GravityMethod::Tree, theta: 0.5, far_ratio: 16, far_tolerance: 0.01 }
     }
 }
 
@@ -175,6 +181,12 @@ impl Params {
         if !(g.theta.is_finite() && g.theta > 0.0 && g.theta < 1.0) {
             return Err(EngineError::invalid(format!("theta must be in (0, 1), got {}", g.theta)));
         }
+        if g.far_ratio == 0 || g.far_ratio > 1024 {
+            return Err(EngineError::invalid(format!("far_ratio must be in 1..=1024, got {}", g.far_ratio)));
+        }
+        if !(g.far_tolerance.is_finite() && g.far_tolerance > 0.0 && g.far_tolerance < 1.0) {
+            return Err(EngineError::invalid(format!("far_tolerance must be in (0, 1), got {}", g.far_tolerance)));
+        }
         let t = &self.tree;
         if t.leaf_size == 0 || t.leaf_size > 1024 {
             return Err(EngineError::invalid(format!("leaf_size must be in 1..=1024, got {}", t.leaf_size)));
@@ -207,5 +219,162 @@ impl Params {
             return Err(EngineError::invalid(format!("damping_time must be > 0 (may be infinite), got {}", st.damping_time)));
         }
         Ok(())
+    }
+}
+
+/// A parameter's value, as the schema reads and writes it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Flag(bool),
+    Count(usize),
+    Choice(String),
+}
+
+/// The kind of value a parameter takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Number,
+    Flag,
+    Count,
+    /// one of the listed names
+    Choice(&'static [&'static str]),
+}
+
+/// One parameter: its name (the binding's keyword), kind, meaning, and how to read it
+/// from and write it into `Params`.
+pub struct Spec {
+    pub name: &'static str,
+    pub kind: Kind,
+    pub doc: &'static str,
+    pub get: fn(&Params) -> Value,
+    pub set: fn(&mut Params, &Value),
+}
+
+macro_rules! specs {
+    ($( $name:literal, $kind:ident, $($field:ident).+, $doc:literal; )*) => {
+        &[ $( Spec {
+            name: $name,
+            kind: Kind::$kind,
+            doc: $doc,
+            get: |p| Value::$kind(p.$($field).+),
+            set: |p, v| if let Value::$kind(x) = v { p.$($field).+ = *x },
+        }, )* ]
+    };
+}
+
+const NUMBERS_AND_FLAGS: &[Spec] = specs! {
+    "hydro", Flag, sph.hydro, "pressure + viscosity forces";
+    "n_sph", Number, sph.n_sph, "N_SPH of eq. 5";
+    "h_alpha", Number, sph.h_alpha, "h_α of eq. 5";
+    "h_growth_max", Number, sph.h_growth_max, "largest growth factor of h per step";
+    "h_max", Number, sph.h_max, "cap on h (length units)";
+    "viscosity", Flag, sph.viscosity, "Monaghan viscosity (eqs. 9–13)";
+    "alpha", Number, sph.alpha, "viscosity coefficient α";
+    "beta", Number, sph.beta, "viscosity coefficient β";
+    "eta2", Number, sph.eta2, "the 0.01 h² of eq. 10";
+    "gravity", Flag, gravity.enabled, "self-gravity";
+    "G", Number, gravity.g, "gravitational constant";
+    "theta", Number, gravity.theta, "opening angle of the tree";
+    "far_ratio", Count, gravity.far_ratio, "largest number of hydro steps per far-field gravity step (1: gravity every step)";
+    "far_tolerance", Number, gravity.far_tolerance, "largest rms change of the far field between its evaluations, over its rms";
+    "leaf_size", Count, tree.leaf_size, "particles per tree leaf";
+    "group_size", Count, tree.group_size, "particles per interaction group";
+    "courant", Number, step.courant, "Courant factor C of the time step";
+    "accel", Number, step.accel, "factor C_a of the √(h/|a|) time step";
+    "dt_max", Number, step.dt_max, "largest step";
+    "dt_min", Number, step.dt_min, "a smaller step is a breakdown (error)";
+    "damping_time", Number, step.damping_time, "velocity damping time τ (relaxation only)";
+};
+
+const CHOICES: &[Spec] = &[
+    Spec {
+        name: "count",
+        kind: Kind::Choice(&["h", "2h"]),
+        doc: "n_SPH counted within h (the paper's words) or within 2h",
+        get: |p| Value::Choice(match p.sph.count {
+            NeighbourCount::WithinH => "h".into(),
+            NeighbourCount::Within2H => "2h".into(),
+        }),
+        set: |p, v| if let Value::Choice(c) = v {
+            p.sph.count = if *c == "h" { NeighbourCount::WithinH } else { NeighbourCount::Within2H }
+        },
+    },
+    Spec {
+        name: "gravity_method",
+        kind: Kind::Choice(&["tree", "direct"]),
+        doc: "tree (Barnes–Hut, quadrupoles) or direct summation",
+        get: |p| Value::Choice(match p.gravity.method {
+            GravityMethod::Tree => "tree".into(),
+            GravityMethod::Direct => "direct".into(),
+        }),
+        set: |p, v| if let Value::Choice(c) = v {
+            p.gravity.method = if *c == "tree" { GravityMethod::Tree } else { GravityMethod::Direct }
+        },
+    },
+];
+
+/// The options of a choice as a message lists them: 'a', 'b' or 'c'.
+pub fn choice_text(options: &[&str]) -> String {
+    let quoted: Vec<String> = options.iter().map(|o| format!("'{o}'")).collect();
+    match quoted.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => quoted.join(""),
+    }
+}
+
+/// Every parameter of `Params`, declared once: the Python binding parses its keywords and
+/// builds its documentation from this list.
+pub fn schema() -> impl Iterator<Item = &'static Spec> {
+    NUMBERS_AND_FLAGS.iter().chain(CHOICES.iter())
+}
+
+impl Params {
+    /// Sets the parameter `name` (a `schema()` name); the value's kind must match, and a
+    /// choice must be one of the listed names.
+    pub fn set(&mut self, name: &str, value: Value) -> Result<()> {
+        let spec = schema().find(|s| s.name == name).ok_or_else(|| {
+            let known: Vec<&str> = schema().map(|s| s.name).collect();
+            EngineError::invalid(format!("unknown parameter '{name}' (known: {})", known.join(", ")))
+        })?;
+        let value = match (spec.kind, value) {
+            (Kind::Number, Value::Number(x)) => Value::Number(x),
+            (Kind::Flag, Value::Flag(x)) => Value::Flag(x),
+            (Kind::Count, Value::Count(x)) => Value::Count(x),
+            (Kind::Choice(options), Value::Choice(c)) if options.contains(&c.as_str()) => Value::Choice(c),
+            (Kind::Choice(options), Value::Choice(c)) => {
+                return Err(EngineError::invalid(format!("parameter '{name}' must be {}, got '{c}'", choice_text(options))))
+            }
+            (kind, v) => return Err(EngineError::invalid(format!("parameter '{name}' takes a {kind:?}, got {v:?}"))),
+        };
+        (spec.set)(self, &value);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every field the schema names reads back what was set, and names are unique.
+    #[test]
+    fn schema_round_trips() {
+        let mut names = std::collections::HashSet::new();
+        for spec in schema() {
+            assert!(names.insert(spec.name), "duplicate parameter {}", spec.name);
+            let mut p = Params::default();
+            let v = match spec.kind {
+                Kind::Number => Value::Number(0.123),
+                Kind::Flag => Value::Flag(!matches!((spec.get)(&p), Value::Flag(true))),
+                Kind::Count => Value::Count(7),
+                Kind::Choice(o) => Value::Choice(o[o.len() - 1].into()),
+            };
+            p.set(spec.name, v.clone()).unwrap();
+            assert_eq!((spec.get)(&p), v, "{}", spec.name);
+            assert_ne!(p, Params::default(), "{} did not change Params", spec.name);
+        }
+        assert!(Params::default().set("nope", Value::Flag(true)).is_err());
+        assert!(Params::default().set("count", Value::Choice("3h".into())).is_err());
+        assert!(Params::default().set("theta", Value::Flag(true)).is_err());
     }
 }

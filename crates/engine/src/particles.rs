@@ -31,15 +31,33 @@ pub struct Fields {
     pub n_2h: Vec<u32>,
     /// Pressure + viscosity acceleration (eq. 6, first sum).
     pub acc_hydro: Vec<Vec3>,
-    /// Gravitational acceleration (eq. 6, second sum).
-    pub acc_grav: Vec<Vec3>,
-    /// Gravitational potential per unit mass.
+    /// Near field of the gravitational acceleration (eq. 6, second sum, over the SPH
+    /// neighbours; see the `gravity` module notes), evaluated with the hydro forces.
+    pub acc_near: Vec<Vec3>,
+    /// Far field of the gravitational acceleration, from the tree, evaluated every gravity
+    /// step (`acc_near + acc_far` is the whole of eq. 6's second sum).
+    pub acc_far: Vec<Vec3>,
+    /// Gravitational potential per unit mass (whole), from the last gravity evaluation.
     pub potential: Vec<f64>,
     /// max_k |μ_jk| over approaching neighbours (for the viscous time-step limit).
     pub max_mu: Vec<f64>,
 }
 
 impl Fields {
+    /// The whole gravitational acceleration of particle i (near + far).
+    #[inline]
+    pub fn acc_grav(&self, i: usize) -> Vec3 {
+        let (a, b) = (self.acc_near[i], self.acc_far[i]);
+        [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+    }
+
+    /// The whole acceleration of particle i (hydro + gravity).
+    #[inline]
+    pub fn acceleration(&self, i: usize) -> Vec3 {
+        let (h, g) = (self.acc_hydro[i], self.acc_grav(i));
+        [h[0] + g[0], h[1] + g[1], h[2] + g[2]]
+    }
+
     pub fn zeros(n: usize) -> Self {
         Self {
             rho: vec![0.0; n],
@@ -48,7 +66,8 @@ impl Fields {
             n_sph: vec![0; n],
             n_2h: vec![0; n],
             acc_hydro: vec![[0.0; 3]; n],
-            acc_grav: vec![[0.0; 3]; n],
+            acc_near: vec![[0.0; 3]; n],
+            acc_far: vec![[0.0; 3]; n],
             potential: vec![0.0; n],
             max_mu: vec![0.0; n],
         }
@@ -79,6 +98,22 @@ fn check_positive(name: &str, v: &[f64]) -> Result<()> {
         return Err(EngineError::invalid(format!("{name}[{i}] must be finite and > 0, got {}", v[i])));
     }
     Ok(())
+}
+
+/// Spare buffers for permuting arrays in place.
+#[derive(Clone, Debug, Default)]
+pub struct PermuteScratch {
+    pub vec3: Vec<Vec3>,
+    pub f64: Vec<f64>,
+    pub i32: Vec<i32>,
+    pub u32: Vec<u32>,
+}
+
+/// v ← v[order], through `spare` (which receives the old buffer).
+pub fn permute_vec<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32], spare: &mut Vec<T>) {
+    spare.clear();
+    spare.extend(order.iter().map(|&i| v[i as usize]));
+    std::mem::swap(v, spare);
 }
 
 impl Particles {
@@ -121,16 +156,18 @@ impl Particles {
 
     /// Reorders every array by `order` (new[i] = old[order[i]]).
     pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            let new: Vec<T> = order.iter().map(|&i| v[i as usize]).collect();
-            *v = new;
-        }
-        apply(&mut self.pos, order);
-        apply(&mut self.vel, order);
-        apply(&mut self.mass, order);
-        apply(&mut self.h, order);
-        apply(&mut self.tag, order);
-        apply(&mut self.id, order);
+        self.permute_with(order, &mut PermuteScratch::default());
+    }
+
+    /// `permute`, with the old arrays kept in `scratch` for the next call (no allocation
+    /// once the buffers have grown).
+    pub fn permute_with(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        permute_vec(&mut self.pos, order, &mut scratch.vec3);
+        permute_vec(&mut self.vel, order, &mut scratch.vec3);
+        permute_vec(&mut self.mass, order, &mut scratch.f64);
+        permute_vec(&mut self.h, order, &mut scratch.f64);
+        permute_vec(&mut self.tag, order, &mut scratch.i32);
+        permute_vec(&mut self.id, order, &mut scratch.u32);
     }
 
     /// Copies a per-particle array from internal order into the caller's order.

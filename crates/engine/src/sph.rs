@@ -1,50 +1,18 @@
 //! SPH per-particle and pair functions (SPEC §4, paper eqs. 3–14, A.6), in the SWIFT
-//! style: a density pass (eq. 4 and the n_SPH count of eq. 5), the EOS, and a force
-//! pass built on one symmetric pair term.
+//! style: the density pass (eq. 4 and the n_SPH count of eq. 5, fused into the neighbour
+//! search, `neighbours::build`), the EOS, and a force pass built on one symmetric pair
+//! function, `pair`, which the force loop evaluates for eight neighbours at a time and the
+//! bitwise symmetry test checks.
 
 use crate::eos::Eos;
-use crate::kernel;
+use crate::gravity;
+use crate::kernel::{self, W_NORM};
 use crate::neighbours::NeighbourLists;
 use crate::params::SphParams;
-use crate::particles::{Particles, Vec3};
+use crate::particles::Vec3;
+use crate::simd::{f64x8, Real, LANES};
+use crate::tree::split_by_lengths;
 use rayon::prelude::*;
-
-/// Density ρ_j = m_j W(0, h_j) + Σ_k m_k W(r_jk, h_jk) (eq. 4 with h_jk of eq. A.6),
-/// n_SPH (particles within `count_factor`·h_j, eq. 5), and the number within 2h_j, by a
-/// plain scalar loop over the neighbour lists.  The production path computes the same
-/// sums fused into the SIMD neighbour search (`neighbours::build`); this function is
-/// its reference.
-pub fn density(p: &Particles, lists: &NeighbourLists, count_factor: f64, rho: &mut [f64], n_sph: &mut [u32], n_2h: &mut [u32]) {
-    rho.par_iter_mut()
-        .zip(n_sph.par_iter_mut())
-        .zip(n_2h.par_iter_mut())
-        .enumerate()
-        .for_each(|(j, ((rho_j, ns), n2))| {
-            let xj = p.pos[j];
-            let hj = p.h[j];
-            let count_r2 = (count_factor * hj) * (count_factor * hj);
-            let two_h2 = 4.0 * hj * hj;
-            let mut sum = p.mass[j] * kernel::w(0.0, hj);
-            let mut count = 0u32;
-            let mut count2 = 0u32;
-            for &k in lists.of(j) {
-                let k = k as usize;
-                let dx = xj[0] - p.pos[k][0];
-                let dy = xj[1] - p.pos[k][1];
-                let dz = xj[2] - p.pos[k][2];
-                let r2 = dx * dx + dy * dy + dz * dz;
-                count += (r2 < count_r2) as u32;
-                count2 += (r2 < two_h2) as u32;
-                let hjk = 0.5 * (hj + p.h[k]);
-                if r2 < 4.0 * hjk * hjk {
-                    sum += p.mass[k] * kernel::w(r2.sqrt(), hjk);
-                }
-            }
-            *rho_j = sum;
-            *ns = count;
-            *n2 = count2;
-        });
-}
 
 /// Pressure and sound speed from the EOS (eqs. 2, 14).
 pub fn equation_of_state(eos: &dyn Eos, rho: &[f64], pressure: &mut [f64], sound: &mut [f64]) {
@@ -56,71 +24,74 @@ pub fn equation_of_state(eos: &dyn Eos, rho: &[f64], pressure: &mut [f64], sound
 
 /// What one side of a pair needs to know about a particle for the force term.
 #[derive(Clone, Copy, Debug)]
-pub struct PairSide {
-    pub x: Vec3,
-    pub v: Vec3,
-    pub h: f64,
-    pub rho: f64,
+pub struct Side<T> {
+    pub x: [T; 3],
+    pub v: [T; 3],
+    pub h: T,
+    pub rho: T,
     /// P/ρ²
-    pub p_rho2: f64,
-    pub c: f64,
+    pub p_rho2: T,
+    pub c: T,
 }
 
-/// The symmetric scalar of eq. 6 for a pair: with r_jk = x_j − x_k,
-/// dv_j/dt += −m_k · s · r_jk and dv_k/dt += +m_j · s · r_jk, where
-/// s = (P_j/ρ_j² + P_k/ρ_k² + Π_jk) · dW/dr(r_jk, h_jk) / r_jk  (SPEC §4 sign erratum:
-/// dW/dr < 0, so the pressure term is repulsive).  Π_jk is the Monaghan viscosity of
-/// eqs. 9–13.  Every operation is symmetric in (j, k) in floating point (sums and
-/// products of commuting operands, r_jk and v_jk enter through their dot products), so
-/// s_jk == s_kj bit for bit and the pair forces cancel exactly.
-/// Returns (s, μ_jk) with μ_jk = 0 for receding pairs.
+/// The terms of one pair (j, k), r_jk = x_j − x_k, zero unless 0 < r_jk < 2h_jk.
+#[derive(Clone, Copy, Debug)]
+pub struct Pair<T> {
+    pub dx: [T; 3],
+    pub r: T,
+    /// s = (P_j/ρ_j² + P_k/ρ_k² + Π_jk) · dW/dr(r_jk, h_jk) / r_jk (eq. 6 with the SPEC §4
+    /// sign erratum: dW/dr < 0, so the pressure term is repulsive): dv_j/dt += −m_k s r_jk
+    /// and dv_k/dt += +m_j s r_jk.  Π_jk is the Monaghan viscosity of eqs. 9–13.
+    pub s: T,
+    /// |μ_jk| of eq. 10 for approaching pairs, else 0 (the viscous time-step limit).
+    pub mu: T,
+    /// The near-field gravity per unit G (`gravity` module notes): M(q)(1 − M(q))/r³, so that
+    /// dv_j/dt += −G m_k near r_jk; 0 unless `near_gravity`.
+    pub near: T,
+}
+
+/// The symmetric pair function of eq. 6.  Every operation is symmetric in (j, k) in
+/// floating point (sums and products of commuting operands; r_jk and v_jk enter through
+/// their dot products), so `pair(j, k)` and `pair(k, j)` give the same s, μ and near-field
+/// factor bit for bit and the pair forces cancel exactly.
 #[inline(always)]
-pub fn pair_scalar(dx: Vec3, dv: Vec3, r2: f64, j: &PairSide, k: &PairSide, sp: &SphParams) -> (f64, f64) {
-    let hjk = 0.5 * (j.h + k.h);
-    if !(r2 < 4.0 * hjk * hjk) || r2 == 0.0 {
-        return (0.0, 0.0);
-    }
-    let r = r2.sqrt();
+pub fn pair<T: Real>(j: &Side<T>, k: &Side<T>, sp: &SphParams, near_gravity: bool) -> Pair<T> {
+    let dx = [j.x[0] - k.x[0], j.x[1] - k.x[1], j.x[2] - k.x[2]];
+    let dv = [j.v[0] - k.v[0], j.v[1] - k.v[1], j.v[2] - k.v[2]];
+    let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+    let zero = T::splat(0.0);
+    let hjk = T::splat(0.5) * (j.h + k.h);
+    let inside = T::and(r2.lt(T::splat(4.0) * hjk * hjk), zero.lt(r2));
+    let r2 = T::select(inside, r2, T::splat(1.0));
+    let inv_r = r2.rsqrt();
+    let r = r2 * inv_r;
+    let inv_h = hjk.recip();
+    let q = r * inv_h;
     let mut term = j.p_rho2 + k.p_rho2;
-    let mut mu = 0.0;
+    let mut mu = zero;
     if sp.viscosity {
+        // eq. 10 for approaching pairs, with c_jk and ρ_jk of eqs. 11, 13
         let vr = dv[0] * dx[0] + dv[1] * dx[1] + dv[2] * dx[2];
-        if vr < 0.0 {
-            // eq. 10, with c_jk and ρ_jk of eqs. 11, 13
-            mu = hjk * vr / (r2 + sp.eta2 * hjk * hjk);
-            let cjk = 0.5 * (j.c + k.c);
-            let rhojk = 0.5 * (j.rho + k.rho);
-            term += (-sp.alpha * cjk * mu + sp.beta * mu * mu) / rhojk;
-        }
+        mu = T::select(vr.lt(zero), hjk * vr * (r2 + T::splat(sp.eta2) * hjk * hjk).recip(), zero);
+        let cjk = T::splat(0.5) * (j.c + k.c);
+        let rhojk = T::splat(0.5) * (j.rho + k.rho);
+        term += (T::splat(-sp.alpha) * cjk * mu + T::splat(sp.beta) * mu * mu) * rhojk.recip();
     }
-    (term * kernel::dw_dr(r, hjk) / r, mu.abs())
+    let inv_h2 = inv_h * inv_h;
+    let dw_dr = T::splat(W_NORM) * inv_h2 * inv_h2 * kernel::dw_shape(q);
+    let near = if near_gravity {
+        T::select(inside, gravity::near_factor(kernel::softened_mass(q)) * inv_r * inv_r * inv_r, zero)
+    } else {
+        zero
+    };
+    Pair { dx, r, s: T::select(inside, term * dw_dr * inv_r, zero), mu: T::select(inside, -mu, zero), near }
 }
 
-/// Both accelerations of a pair at once: (dv_j/dt, dv_k/dt) contributions.
-#[inline]
-pub fn pair_symmetric(j: &PairSide, mj: f64, k: &PairSide, mk: f64, sp: &SphParams) -> (Vec3, Vec3) {
-    let dx = [j.x[0] - k.x[0], j.x[1] - k.x[1], j.x[2] - k.x[2]];
-    let dv = [j.v[0] - k.v[0], j.v[1] - k.v[1], j.v[2] - k.v[2]];
-    let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
-    let (s, _) = pair_scalar(dx, dv, r2, j, k, sp);
-    (
-        [-mk * s * dx[0], -mk * s * dx[1], -mk * s * dx[2]],
-        [mj * s * dx[0], mj * s * dx[1], mj * s * dx[2]],
-    )
-}
+/// A particle's row of the force pass: x, v, h, ρ, P/ρ², c, m (and a pad), so that a
+/// neighbour's values are gathered from one place.
+pub type Row = [f64; 12];
 
-/// One side only: the acceleration of j due to k (what the gather loop computes).
-#[inline]
-pub fn pair_one_sided(j: &PairSide, k: &PairSide, mk: f64, sp: &SphParams) -> Vec3 {
-    let dx = [j.x[0] - k.x[0], j.x[1] - k.x[1], j.x[2] - k.x[2]];
-    let dv = [j.v[0] - k.v[0], j.v[1] - k.v[1], j.v[2] - k.v[2]];
-    let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
-    let (s, _) = pair_scalar(dx, dv, r2, j, k, sp);
-    [-mk * s * dx[0], -mk * s * dx[1], -mk * s * dx[2]]
-}
-
-/// Per-particle inputs of the force pass, gathered once so the pair loop reads
-/// contiguous arrays.
+/// Per-particle inputs of the force pass (tree order).
 pub struct ForceInputs<'a> {
     pub pos: &'a [Vec3],
     pub vel: &'a [Vec3],
@@ -132,68 +103,129 @@ pub struct ForceInputs<'a> {
 }
 
 impl ForceInputs<'_> {
-    /// P/ρ² of every particle, computed once per pass.
-    fn p_over_rho2(&self) -> Vec<f64> {
-        self.pressure.par_iter().zip(self.rho.par_iter()).map(|(&p, &r)| p / (r * r)).collect()
-    }
-
-    #[inline(always)]
-    fn side(&self, i: usize, p_rho2: &[f64]) -> PairSide {
-        PairSide { x: self.pos[i], v: self.vel[i], h: self.h[i], rho: self.rho[i], p_rho2: p_rho2[i], c: self.sound[i] }
+    /// Fills `rows` (reused across steps).
+    fn rows(&self, rows: &mut Vec<Row>) {
+        rows.resize(self.pos.len(), [0.0; 12]);
+        rows.par_iter_mut().enumerate().for_each(|(i, r)| {
+            let (x, v) = (self.pos[i], self.vel[i]);
+            let rho = self.rho[i];
+            *r = [x[0], x[1], x[2], v[0], v[1], v[2], self.h[i], rho, self.pressure[i] / (rho * rho), self.sound[i], self.mass[i], 0.0];
+        });
     }
 }
 
-/// Pressure + viscosity acceleration of every particle (eq. 6, first sum, gathered
-/// over the neighbour lists) and max_k |μ_jk| for the time step.
-pub fn forces(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, acc: &mut [Vec3], max_mu: &mut [f64]) {
-    let p_rho2 = inp.p_over_rho2();
-    let side = |i: usize| inp.side(i, &p_rho2);
-    acc.par_iter_mut().zip(max_mu.par_iter_mut()).enumerate().for_each(|(j, (a, mmu))| {
-        let sj = side(j);
-        let mut ax = 0.0;
-        let mut ay = 0.0;
-        let mut az = 0.0;
-        let mut mu_max: f64 = 0.0;
-        for &k in lists.of(j) {
-            let k = k as usize;
-            let sk = side(k);
-            let dx = [sj.x[0] - sk.x[0], sj.x[1] - sk.x[1], sj.x[2] - sk.x[2]];
-            let dv = [sj.v[0] - sk.v[0], sj.v[1] - sk.v[1], sj.v[2] - sk.v[2]];
-            let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
-            let (s, mu) = pair_scalar(dx, dv, r2, &sj, &sk, sp);
-            let f = -inp.mass[k] * s;
-            ax += f * dx[0];
-            ay += f * dx[1];
-            az += f * dx[2];
-            mu_max = mu_max.max(mu);
+fn side_of_row(r: &Row) -> Side<f64x8> {
+    let c = f64x8::splat;
+    Side { x: [c(r[0]), c(r[1]), c(r[2])], v: [c(r[3]), c(r[4]), c(r[5])], h: c(r[6]), rho: c(r[7]), p_rho2: c(r[8]), c: c(r[9]) }
+}
+
+/// The sides and masses of eight neighbours.
+#[inline(always)]
+fn gather_sides(rows: &[Row], idx: &[u32]) -> (Side<f64x8>, f64x8) {
+    let r: [&Row; LANES] = std::array::from_fn(|l| &rows[idx[l] as usize]);
+    let f = |c: usize| f64x8::from(std::array::from_fn::<f64, LANES, _>(|l| r[l][c]));
+    (Side { x: [f(0), f(1), f(2)], v: [f(3), f(4), f(5)], h: f(6), rho: f(7), p_rho2: f(8), c: f(9) }, f(10))
+}
+
+/// One particle's sums over its (padded) neighbour list.
+#[derive(Clone, Copy, Default)]
+struct Sums {
+    acc: Vec3,
+    near: Vec3,
+    max_mu: f64,
+    /// Σ_k m_k s r (eq. 17, `pressure_contact`)
+    contact: f64,
+}
+
+#[inline(always)]
+fn particle_sums(j: usize, list: &[u32], rows: &[Row], sp: &SphParams, near_gravity: bool) -> Sums {
+    let sj = side_of_row(&rows[j]);
+    let z = f64x8::ZERO;
+    let (mut a, mut n, mut mu, mut contact) = ([z; 3], [z; 3], z, z);
+    for chunk in list.chunks_exact(LANES) {
+        let (sk, mk) = gather_sides(rows, chunk);
+        let t = pair(&sj, &sk, sp, near_gravity);
+        let f = mk * t.s;
+        for d in 0..3 {
+            a[d] += -(f * t.dx[d]);
         }
-        *a = [ax, ay, az];
-        *mmu = mu_max;
+        if near_gravity {
+            let g = mk * t.near;
+            for d in 0..3 {
+                n[d] += -(g * t.dx[d]);
+            }
+        }
+        mu = mu.max(t.mu);
+        contact += f * t.r;
+    }
+    Sums {
+        acc: [a[0].reduce_add(), a[1].reduce_add(), a[2].reduce_add()],
+        near: [n[0].reduce_add(), n[1].reduce_add(), n[2].reduce_add()],
+        max_mu: mu.to_array().into_iter().fold(0.0, f64::max),
+        contact: contact.reduce_add(),
+    }
+}
+
+/// Runs `per_particle(j, padded list)` for every particle, in parallel over groups, and
+/// writes its result into `out` (tree order).
+fn for_each_particle<T: Send>(lists: &NeighbourLists, out: &mut [T], per_particle: impl Fn(usize, &[u32]) -> T + Sync) {
+    let chunks = split_by_lengths(out, lists.groups.iter().map(|g| g.len()));
+    lists.groups.par_iter().zip(chunks.into_par_iter()).for_each(|(g, out_g)| {
+        for (local, o) in out_g.iter_mut().enumerate() {
+            *o = per_particle(g.start + local, g.padded(local));
+        }
     });
+}
+
+/// Pressure + viscosity acceleration of every particle (eq. 6, first sum, gathered over
+/// the neighbour lists), max_k |μ_jk| for the time step, and — when `g_near` is `Some(G)` —
+/// the near field of self-gravity (`gravity` module notes) over the same pairs.
+/// `rows` and `sums` are scratch, reused across calls.
+pub fn forces(
+    inp: &ForceInputs,
+    lists: &NeighbourLists,
+    sp: &SphParams,
+    g_near: Option<f64>,
+    scratch: &mut ForceScratch,
+    acc: &mut [Vec3],
+    acc_near: &mut [Vec3],
+    max_mu: &mut [f64],
+) {
+    inp.rows(&mut scratch.rows);
+    let rows = &scratch.rows;
+    scratch.sums.resize(inp.pos.len(), Sums::default());
+    for_each_particle(lists, &mut scratch.sums, |j, list| particle_sums(j, list, rows, sp, g_near.is_some()));
+    let g = g_near.unwrap_or(0.0);
+    acc.par_iter_mut().zip(acc_near.par_iter_mut()).zip(max_mu.par_iter_mut()).zip(scratch.sums.par_iter()).for_each(
+        |(((a, an), m), s)| {
+            *a = s.acc;
+            *an = [g * s.near[0], g * s.near[1], g * s.near[2]];
+            *m = s.max_mu;
+        },
+    );
+}
+
+/// Reusable buffers of the force pass.
+#[derive(Default)]
+pub struct ForceScratch {
+    rows: Vec<Row>,
+    sums: Vec<Sums>,
 }
 
 /// The scalar sum of eq. 17 (isolated particles, SPEC §5.2), per unit m_j:
 /// Σ_k m_k (P_j/ρ_j² + P_k/ρ_k² + Π_jk) dW/dr(r_jk, h_jk).  As printed in the paper it is a
 /// sum of scalars (dW/dr, not ∇W), so it measures how strongly a particle is pressed by its
 /// neighbours, and — unlike the vector force — does not vanish at the centre of an aggregate.
-/// Every term is ≤ 0 (dW/dr ≤ 0, P ≥ 0, Π ≥ 0).
-pub fn pressure_contact(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, out: &mut [f64]) {
-    let p_rho2 = inp.p_over_rho2();
-    let side = |i: usize| inp.side(i, &p_rho2);
-    out.par_iter_mut().enumerate().for_each(|(j, o)| {
-        let sj = side(j);
-        let mut sum = 0.0;
-        for &k in lists.of(j) {
-            let k = k as usize;
-            let sk = side(k);
-            let dx = [sj.x[0] - sk.x[0], sj.x[1] - sk.x[1], sj.x[2] - sk.x[2]];
-            let dv = [sj.v[0] - sk.v[0], sj.v[1] - sk.v[1], sj.v[2] - sk.v[2]];
-            let r2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
-            let (s, _) = pair_scalar(dx, dv, r2, &sj, &sk, sp);
-            sum += inp.mass[k] * s * r2.sqrt(); // s = term · dW/dr / r
-        }
-        *o = sum;
-    });
+/// Every term is ≤ 0 (dW/dr ≤ 0, P ≥ 0, Π ≥ 0).  Also returns the accelerations.
+pub fn pressure_contact(inp: &ForceInputs, lists: &NeighbourLists, sp: &SphParams, acc: &mut [Vec3], out: &mut [f64]) {
+    let mut rows = Vec::new();
+    inp.rows(&mut rows);
+    let mut sums = vec![Sums::default(); inp.pos.len()];
+    for_each_particle(lists, &mut sums, |j, list| particle_sums(j, list, &rows, sp, false));
+    for ((a, o), s) in acc.iter_mut().zip(out.iter_mut()).zip(&sums) {
+        *a = s.acc;
+        *o = s.contact;
+    }
 }
 
 /// The smoothing-length update of eq. 5, h ← h (h_α + (1 − h_α)(N_SPH/n_SPH)^{1/3}),
@@ -213,62 +245,120 @@ pub fn updated_h(h: f64, n_sph: u32, sp: &SphParams) -> f64 {
 mod tests {
     use super::*;
 
-    fn side(x: Vec3, v: Vec3, h: f64, rho: f64, p: f64, c: f64) -> PairSide {
-        PairSide { x, v, h, rho, p_rho2: p / (rho * rho), c }
+    fn side(x: Vec3, v: Vec3, h: f64, rho: f64, p: f64, c: f64) -> Side<f64> {
+        Side { x, v, h, rho, p_rho2: p / (rho * rho), c }
     }
 
-    /// SWIFT's testSymmetry: the symmetric pair interaction equals the two one-sided
-    /// ones, bit for bit, for approaching and receding pairs.
+    fn random_side(rng: &mut crate::sample::Rng) -> Side<f64> {
+        side(
+            [rng.uniform(), rng.uniform(), rng.uniform()],
+            [rng.normal(), rng.normal(), rng.normal()],
+            0.2 + 0.5 * rng.uniform(),
+            0.5 + rng.uniform(),
+            rng.uniform(),
+            0.5 + rng.uniform(),
+        )
+    }
+
+    fn lanes(s: &[Side<f64>; LANES]) -> Side<f64x8> {
+        let f = |g: &dyn Fn(&Side<f64>) -> f64| f64x8::from(std::array::from_fn::<f64, LANES, _>(|l| g(&s[l])));
+        Side {
+            x: [f(&|s| s.x[0]), f(&|s| s.x[1]), f(&|s| s.x[2])],
+            v: [f(&|s| s.v[0]), f(&|s| s.v[1]), f(&|s| s.v[2])],
+            h: f(&|s| s.h),
+            rho: f(&|s| s.rho),
+            p_rho2: f(&|s| s.p_rho2),
+            c: f(&|s| s.c),
+        }
+    }
+
+    /// SWIFT's testSymmetry on the function the force loop calls: pair(j, k) and pair(k, j),
+    /// eight lanes at a time, give the same s, μ and near-field factor bit for bit (so the
+    /// pair forces −m_k s r_jk and +m_j s r_jk cancel exactly), for approaching and receding
+    /// pairs; and each lane equals the scalar evaluation of the same function to round-off
+/// (the two differ only in the estimates of 1/√x and 1/x).
     #[test]
-    fn symmetric_pair_equals_two_one_sided_bitwise() {
+    fn pair_is_symmetric_bitwise() {
         let sp = SphParams::default();
         let mut rng = crate::sample::Rng::new(42);
-        for _ in 0..10_000 {
-            let j = side(
-                [rng.uniform(), rng.uniform(), rng.uniform()],
-                [rng.normal(), rng.normal(), rng.normal()],
-                0.2 + 0.5 * rng.uniform(),
-                0.5 + rng.uniform(),
-                rng.uniform(),
-                0.5 + rng.uniform(),
-            );
-            let k = side(
-                [rng.uniform(), rng.uniform(), rng.uniform()],
-                [rng.normal(), rng.normal(), rng.normal()],
-                0.2 + 0.5 * rng.uniform(),
-                0.5 + rng.uniform(),
-                rng.uniform(),
-                0.5 + rng.uniform(),
-            );
-            let (mj, mk) = (0.3 + rng.uniform(), 0.3 + rng.uniform());
-            let (aj, ak) = pair_symmetric(&j, mj, &k, mk, &sp);
-            let aj1 = pair_one_sided(&j, &k, mk, &sp);
-            let ak1 = pair_one_sided(&k, &j, mj, &sp);
-            for a in 0..3 {
-                assert_eq!(aj[a].to_bits(), aj1[a].to_bits());
-                assert_eq!(ak[a].to_bits(), ak1[a].to_bits());
+        let mut inside = 0;
+        for _ in 0..2_000 {
+            let js: [Side<f64>; LANES] = std::array::from_fn(|_| random_side(&mut rng));
+            let ks: [Side<f64>; LANES] = std::array::from_fn(|_| random_side(&mut rng));
+            let (j8, k8) = (lanes(&js), lanes(&ks));
+            let jk = pair(&j8, &k8, &sp, true);
+            let kj = pair(&k8, &j8, &sp, true);
+            for (a, b) in [(jk.s, kj.s), (jk.mu, kj.mu), (jk.near, kj.near)] {
+                for l in 0..LANES {
+                    assert_eq!(a.to_array()[l].to_bits(), b.to_array()[l].to_bits());
+                }
+            }
+            // Near q = 2 the kernel's (2 − q)² and the near field's 1 − M ∝ (2 − q)⁴ amplify the
+            // last bit of 1/h_jk: compare s with its size at the kernel's steepest point
+            // (|w′| = 3) and the near factor with the whole softened force M/r³.
+            for l in 0..LANES {
+                let one = pair(&js[l], &ks[l], &sp, true);
+                if one.s == 0.0 {
+                    continue;
+                }
+                inside += 1;
+                let q = one.r / (0.5 * (js[l].h + ks[l].h));
+                let s_scale = one.s.abs() * 3.0 / kernel::dw_shape(q).abs();
+                let near_scale = kernel::softened_mass(q) / one.r.powi(3);
+                let lane = |v: f64x8| v.to_array()[l];
+                assert!((lane(jk.s) - one.s).abs() <= 1e-14 * s_scale, "s, lane {l}: {} vs {}", lane(jk.s), one.s);
+                assert!((lane(jk.mu) - one.mu).abs() <= 1e-14 * one.mu, "mu, lane {l}: {} vs {}", lane(jk.mu), one.mu);
+                assert!((lane(jk.near) - one.near).abs() <= 1e-14 * near_scale, "near, lane {l}: {} vs {}", lane(jk.near), one.near);
             }
         }
+        assert!(inside > 2_000, "too few pairs inside the kernel support: {inside}");
+    }
+
+    /// The pair term against eq. 6 written out for one pair: pressure and viscosity
+    /// (eqs. 9–13) with the kernel derivative of eq. 3, by hand.
+    #[test]
+    fn pair_equals_eq6_by_hand() {
+        let sp = SphParams::default();
+        // j at the origin moving +x, k at distance 0.9 on +x moving −x: approaching
+        let (hj, hk, rj, rk, pj, pk, cj, ck) = (0.5, 0.7, 1.2, 0.8, 0.3, 0.1, 0.9, 1.1);
+        let j = side([0.0; 3], [0.4, 0.0, 0.0], hj, rj, pj, cj);
+        let k = side([0.9, 0.0, 0.0], [-0.2, 0.0, 0.0], hk, rk, pk, ck);
+        let t = pair(&j, &k, &sp, false);
+        let (r, h) = (0.9, 0.6);
+        let q: f64 = r / h; // 1.5: outer branch, dW/dr = −3(2 − q)²/(4π h⁴)
+        let dw = -3.0 * (2.0 - q).powi(2) / (4.0 * std::f64::consts::PI * h.powi(4));
+        let vr = (0.4 - -0.2) * (0.0 - 0.9); // (v_j − v_k)·(x_j − x_k) < 0
+        let mu = h * vr / (r * r + 0.01 * h * h);
+        let pi = (-1.0 * 0.5 * (cj + ck) * mu + 2.0 * mu * mu) / (0.5 * (rj + rk));
+        let s = (pj / (rj * rj) + pk / (rk * rk) + pi) * dw / r;
+        assert!((t.s - s).abs() < 1e-14 * s.abs(), "{} vs {s}", t.s);
+        assert!((t.mu - mu.abs()).abs() < 1e-15);
+        assert!(s < 0.0, "pressure must push j away from k (−m s r_jk points to −x)");
     }
 
     #[test]
     fn pressure_is_repulsive_and_viscosity_resists_approach() {
         let mut sp = SphParams::default();
         sp.viscosity = false;
+        let acc = |j: &Side<f64>, k: &Side<f64>, sp: &SphParams| {
+            let t = pair(j, k, sp, false);
+            -t.s * t.dx[0]
+        };
         let j = side([0.0; 3], [0.0; 3], 1.0, 1.0, 1.0, 1.0);
         let k = side([1.0, 0.0, 0.0], [0.0; 3], 1.0, 1.0, 1.0, 1.0);
-        let a = pair_one_sided(&j, &k, 1.0, &sp);
-        assert!(a[0] < 0.0, "pressure must push j away from k, got {a:?}");
+        assert!(acc(&j, &k, &sp) < 0.0, "pressure must push j away from k");
         // Approaching pair with zero pressure: viscosity must decelerate.
         sp.viscosity = true;
         let j = side([0.0; 3], [1.0, 0.0, 0.0], 1.0, 1.0, 0.0, 1.0);
         let k = side([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 1.0, 1.0, 0.0, 1.0);
-        let a = pair_one_sided(&j, &k, 1.0, &sp);
-        assert!(a[0] < 0.0, "viscosity must oppose the approach, got {a:?}");
+        assert!(acc(&j, &k, &sp) < 0.0, "viscosity must oppose the approach");
         // Receding: no viscosity.
         let j = side([0.0; 3], [-1.0, 0.0, 0.0], 1.0, 1.0, 0.0, 1.0);
-        let a = pair_one_sided(&j, &k, 1.0, &sp);
-        assert_eq!(a, [0.0; 3]);
+        assert_eq!(acc(&j, &k, &sp), 0.0);
+        // Beyond the support and at distance 0: nothing.
+        let far = side([2.5, 0.0, 0.0], [0.0; 3], 1.0, 1.0, 1.0, 1.0);
+        assert_eq!(pair(&j, &far, &sp, true).s, 0.0);
+        assert_eq!(pair(&j, &j, &sp, true).near, 0.0);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 mod common;
 
-use protoimpact_engine::gravity::{direct::direct, tree::tree_gravity};
+use protoimpact_engine::gravity::{direct::direct, tree::tree_gravity, Part};
 use protoimpact_engine::tree::{morton_order, Tree};
 use protoimpact_engine::{sample, Params, Particles};
 
@@ -15,8 +15,8 @@ fn errors(p: &mut Particles, theta: f64) -> (f64, f64, f64, f64) {
     let n = p.len();
     let (mut at, mut pt) = (vec![[0.0; 3]; n], vec![0.0; n]);
     let (mut ad, mut pd) = (vec![[0.0; 3]; n], vec![0.0; n]);
-    let stats = tree_gravity(&tree, p, 1.0, theta, &mut at, &mut pt);
-    direct(&p.pos, &p.mass, &p.h, 1.0, &mut ad, &mut pd);
+    let stats = tree_gravity(&tree, p, 1.0, theta, Part::Whole, &mut at, &mut pt);
+    direct(&p.pos, &p.mass, &p.h, 1.0, Part::Whole, &mut ad, &mut pd);
     let mut s2 = 0.0;
     let mut max: f64 = 0.0;
     let mut ps2 = 0.0;

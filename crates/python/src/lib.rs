@@ -4,11 +4,11 @@
 
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use protoimpact_engine as engine;
-use protoimpact_engine::{EngineError, GravityMethod, NeighbourCount, Params, Particles, Polytrope, Vec3};
+use protoimpact_engine::{EngineError, Kind, Params, Particles, Polytrope, Value, Vec3};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBool, PyDict};
 
 create_exception!(_core, BreakdownError, PyRuntimeError, "The simulation reached a state it cannot continue from.");
 
@@ -38,56 +38,49 @@ fn array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
     PyArray2::from_owned_array(py, arr)
 }
 
-/// Parses the parameter dictionary; unknown names and wrong types are errors.
+/// Parses the parameter dictionary against the engine's one schema (`params::schema`):
+/// unknown names and wrong types are errors naming the parameter.
 fn parse_params(d: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
     let mut p = Params::default();
     let Some(d) = d else { return Ok(p) };
     for (k, v) in d.iter() {
-        let key: String = k.extract()?;
-        let f = || -> PyResult<f64> { v.extract::<f64>().map_err(|_| PyValueError::new_err(format!("parameter '{key}' must be a number"))) };
-        let b = || -> PyResult<bool> { v.extract::<bool>().map_err(|_| PyValueError::new_err(format!("parameter '{key}' must be a bool"))) };
-        let u = || -> PyResult<usize> { v.extract::<usize>().map_err(|_| PyValueError::new_err(format!("parameter '{key}' must be a non-negative integer"))) };
-        match key.as_str() {
-            "hydro" => p.sph.hydro = b()?,
-            "n_sph" => p.sph.n_sph = f()?,
-            "h_alpha" => p.sph.h_alpha = f()?,
-            "count" => {
-                let s: String = v.extract().map_err(|_| PyValueError::new_err("parameter 'count' must be 'h' or '2h'"))?;
-                p.sph.count = match s.as_str() {
-                    "h" => NeighbourCount::WithinH,
-                    "2h" => NeighbourCount::Within2H,
-                    other => return Err(PyValueError::new_err(format!("parameter 'count' must be 'h' or '2h', got '{other}'"))),
-                }
-            }
-            "h_growth_max" => p.sph.h_growth_max = f()?,
-            "h_max" => p.sph.h_max = f()?,
-            "viscosity" => p.sph.viscosity = b()?,
-            "alpha" => p.sph.alpha = f()?,
-            "beta" => p.sph.beta = f()?,
-            "eta2" => p.sph.eta2 = f()?,
-            "gravity" => p.gravity.enabled = b()?,
-            "G" => p.gravity.g = f()?,
-            "gravity_method" => {
-                let s: String = v.extract().map_err(|_| PyValueError::new_err("parameter 'gravity_method' must be 'tree' or 'direct'"))?;
-                p.gravity.method = match s.as_str() {
-                    "tree" => GravityMethod::Tree,
-                    "direct" => GravityMethod::Direct,
-                    other => return Err(PyValueError::new_err(format!("parameter 'gravity_method' must be 'tree' or 'direct', got '{other}'"))),
-                }
-            }
-            "theta" => p.gravity.theta = f()?,
-            "leaf_size" => p.tree.leaf_size = u()?,
-            "group_size" => p.tree.group_size = u()?,
-            "courant" => p.step.courant = f()?,
-            "accel" => p.step.accel = f()?,
-            "dt_max" => p.step.dt_max = f()?,
-            "dt_min" => p.step.dt_min = f()?,
-            "damping_time" => p.step.damping_time = f()?,
-            other => return Err(PyValueError::new_err(format!("unknown parameter '{other}'"))),
-        }
+        let key: String = k.extract().map_err(|_| PyValueError::new_err("parameter names must be strings"))?;
+        let kind = engine::schema().find(|s| s.name == key).map(|s| s.kind).ok_or_else(|| {
+            let known: Vec<&str> = engine::schema().map(|s| s.name).collect();
+            PyValueError::new_err(format!("unknown parameter '{key}' (known: {})", known.join(", ")))
+        })?;
+        let wrong = |what: &str| PyValueError::new_err(format!("parameter '{key}' must be {what}"));
+        let value = match kind {
+            // (a bool is an int to Python: refuse it where a number is meant)
+            Kind::Number if !v.is_instance_of::<PyBool>() => Value::Number(v.extract::<f64>().map_err(|_| wrong("a number"))?),
+            Kind::Number => return Err(wrong("a number")),
+            Kind::Flag => Value::Flag(v.extract::<bool>().map_err(|_| wrong("a bool"))?),
+            Kind::Count if !v.is_instance_of::<PyBool>() => Value::Count(v.extract::<usize>().map_err(|_| wrong("a non-negative integer"))?),
+            Kind::Count => return Err(wrong("a non-negative integer")),
+            Kind::Choice(options) => Value::Choice(v.extract::<String>().map_err(|_| wrong(&engine::params::choice_text(options)))?),
+        };
+        p.set(&key, value).map_err(to_py)?;
     }
     p.validate().map_err(to_py)?;
     Ok(p)
+}
+
+/// The engine's parameters: a list of (name, kind, default, meaning).
+#[pyfunction]
+fn parameters<'py>(py: Python<'py>) -> PyResult<Vec<(&'static str, String, Bound<'py, PyAny>, &'static str)>> {
+    let defaults = Params::default();
+    engine::schema()
+        .map(|s| {
+            let (kind, default) = match (s.kind, (s.get)(&defaults)) {
+                (_, Value::Number(x)) => ("number".to_string(), x.into_pyobject(py)?.into_any()),
+                (_, Value::Flag(x)) => ("bool".to_string(), x.into_pyobject(py)?.to_owned().into_any()),
+                (_, Value::Count(x)) => ("count".to_string(), x.into_pyobject(py)?.into_any()),
+                (Kind::Choice(o), Value::Choice(x)) => (engine::params::choice_text(o), x.into_pyobject(py)?.into_any()),
+                (_, Value::Choice(x)) => ("choice".to_string(), x.into_pyobject(py)?.into_any()),
+            };
+            Ok((s.name, kind, default, s.doc))
+        })
+        .collect()
 }
 
 fn particles(
@@ -150,17 +143,21 @@ impl Simulation {
             get("h")?.extract()?,
             Some(get("tags")?.extract()?),
         )?;
-        let acc_hydro = vec3s("acc_hydro", &get("acc_hydro")?.extract()?)?;
-        let acc_grav = vec3s("acc_grav", &get("acc_grav")?.extract()?)?;
+        let acc = |name: &str| -> PyResult<Vec<Vec3>> { vec3s(name, &get(name)?.extract()?) };
         let n_sph: PyReadonlyArray1<u32> = get("n_sph")?.extract()?;
+        let order: PyReadonlyArray1<u32> = get("order")?.extract()?;
         let cp = engine::Checkpoint {
             particles: p,
-            acc_hydro,
-            acc_grav,
+            order: order.as_array().iter().copied().collect(),
+            acc_hydro: acc("acc_hydro")?,
+            acc_near: acc("acc_near")?,
+            acc_far: acc("acc_far")?,
             n_sph: n_sph.as_array().iter().copied().collect(),
             time: get("time")?.extract()?,
             dt: get("dt")?.extract()?,
+            dt_far: get("dt_far")?.extract()?,
             steps: get("steps")?.extract()?,
+            far_steps: get("far_steps")?.extract()?,
         };
         let params = parse_params(params)?;
         let eos = Polytrope::new(k, gamma).map_err(to_py)?;
@@ -177,12 +174,16 @@ impl Simulation {
         d.set_item("masses", PyArray1::from_vec(py, c.particles.mass))?;
         d.set_item("h", PyArray1::from_vec(py, c.particles.h))?;
         d.set_item("tags", PyArray1::from_vec(py, c.particles.tag))?;
+        d.set_item("order", PyArray1::from_vec(py, c.order))?;
         d.set_item("acc_hydro", array3(py, &c.acc_hydro))?;
-        d.set_item("acc_grav", array3(py, &c.acc_grav))?;
+        d.set_item("acc_near", array3(py, &c.acc_near))?;
+        d.set_item("acc_far", array3(py, &c.acc_far))?;
         d.set_item("n_sph", PyArray1::from_vec(py, c.n_sph))?;
         d.set_item("time", c.time)?;
         d.set_item("dt", c.dt)?;
+        d.set_item("dt_far", c.dt_far)?;
         d.set_item("steps", c.steps)?;
+        d.set_item("far_steps", c.far_steps)?;
         Ok(d)
     }
 
@@ -247,6 +248,18 @@ impl Simulation {
     fn steps(&self) -> u64 {
         self.inner.steps
     }
+    #[getter]
+    fn dt_far(&self) -> f64 {
+        self.inner.dt_far
+    }
+    #[getter]
+    fn far_steps(&self) -> u64 {
+        self.inner.far_steps
+    }
+    #[getter]
+    fn far_change(&self) -> f64 {
+        self.inner.far_change
+    }
     fn __len__(&self) -> usize {
         self.inner.particles.len()
     }
@@ -269,7 +282,9 @@ impl Simulation {
             "n_sph" => PyArray1::from_vec(py, p.to_caller_order(&f.n_sph)).into_any(),
             "n_2h" => PyArray1::from_vec(py, p.to_caller_order(&f.n_2h)).into_any(),
             "acc_hydro" => v3(&f.acc_hydro),
-            "acc_grav" => v3(&f.acc_grav),
+            "acc_near" => v3(&f.acc_near),
+            "acc_far" => v3(&f.acc_far),
+            "acc_grav" => v3(&(0..p.len()).map(|i| f.acc_grav(i)).collect::<Vec<_>>()),
             "potential" => v1(&f.potential),
             "max_mu" => v1(&f.max_mu),
             other => return Err(PyValueError::new_err(format!("unknown array '{other}'"))),
@@ -293,11 +308,12 @@ impl Simulation {
         let out = PyDict::new(py);
         out.set_item("tree", t.tree)?;
         out.set_item("neighbours", t.neighbours)?;
-        out.set_item("density", t.density)?;
+        out.set_item("eos", t.eos)?;
         out.set_item("hydro", t.hydro)?;
         out.set_item("gravity", t.gravity)?;
         out.set_item("integrate", t.integrate)?;
         out.set_item("evaluations", t.evaluations)?;
+        out.set_item("gravity_evaluations", t.gravity_evaluations)?;
         let g = &self.inner.gravity_stats;
         out.set_item("gravity_cells_per_particle", g.cells_per_particle)?;
         out.set_item("gravity_particles_per_particle", g.particles_per_particle)?;
@@ -401,7 +417,7 @@ fn direct_gravity<'py>(
             })
             .collect::<PyResult<_>>()?,
     };
-    let (acc, pot) = py.detach(|| engine::gravity::direct::direct_at(&p.pos, &p.mass, &p.h, g, &targets));
+    let (acc, pot) = py.detach(|| engine::gravity::direct::direct_at(&p.pos, &p.mass, &p.h, g, engine::gravity::Part::Whole, &targets));
     Ok((array3(py, &acc), PyArray1::from_vec(py, pot)))
 }
 
@@ -418,6 +434,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(snapshot_hydro, m)?)?;
     m.add_function(wrap_pyfunction!(direct_gravity, m)?)?;
     m.add_function(wrap_pyfunction!(num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add("BreakdownError", m.py().get_type::<BreakdownError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

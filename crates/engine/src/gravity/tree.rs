@@ -9,8 +9,8 @@
 //! exactly Newtonian; everything else is opened down to leaves and summed directly
 //! with the eq. 15 softening.
 
-use super::GravityStats;
-use crate::simd::{f64x8, load, recip, rsqrt, LANES};
+use super::{part_factor, softened, GravityStats, Part};
+use crate::simd::{f64x8, load, Real, LANES};
 use crate::particles::{Particles, Vec3};
 use crate::tree::{box_box_dist2, point_box_dist2, split_by_lengths, Tree};
 use rayon::prelude::*;
@@ -49,8 +49,9 @@ impl Scratch {
     }
 }
 
-/// Tree gravity for particles in tree order.  Returns the interaction counts.
-pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [Vec3], pot: &mut [f64]) -> GravityStats {
+/// Tree gravity (the `part` of the softened force, `gravity` module notes) for particles in
+/// tree order.  Returns the interaction counts.
+pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, part: Part, acc: &mut [Vec3], pot: &mut [f64]) -> GravityStats {
     let lengths = tree.groups.iter().map(|&gi| tree.nodes[gi as usize].count as usize);
     let acc_chunks = split_by_lengths(acc, lengths.clone());
     let pot_chunks = split_by_lengths(pot, lengths);
@@ -91,7 +92,7 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
                 }
             }
             for (local, j) in gn.range().enumerate() {
-                let (a, phi) = evaluate(s, &p.pos[j], p.h[j]);
+                let (a, phi) = evaluate(s, &p.pos[j], p.h[j], part);
                 acc_g[local] = [g * a[0], g * a[1], g * a[2]];
                 pot_g[local] = g * phi;
             }
@@ -105,41 +106,14 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, acc: &mut [V
     }
 }
 
-/// Multipole term: φ = −M/r − rᵀQr/(2r⁵); a = −M r/r³ + Q r/r⁵ − (5/2)(rᵀQr) r/r⁷.
+/// Multipole term for cells at (dx, dy, dz) from the receiver, of mass m and traceless
+/// quadrupole q = (xx, yy, zz, xy, xz, yz):
+/// φ = −M/r − rᵀQr/(2r⁵); a = −M r/r³ + Q r/r⁵ − (5/2)(rᵀQr) r/r⁷.
 #[inline(always)]
-fn cell_term(dx: f64, dy: f64, dz: f64, m: f64, q: [f64; 6]) -> [f64; 4] {
-    let r2 = dx * dx + dy * dy + dz * dz;
-    let inv_r2 = 1.0 / r2;
-    let inv_r = inv_r2.sqrt();
-    let inv_r3 = inv_r * inv_r2;
-    let inv_r5 = inv_r3 * inv_r2;
-    let qx = q[0] * dx + q[3] * dy + q[4] * dz;
-    let qy = q[3] * dx + q[1] * dy + q[5] * dz;
-    let qz = q[4] * dx + q[5] * dy + q[2] * dz;
-    let rqr = dx * qx + dy * qy + dz * qz;
-    let radial = -m * inv_r3 - 2.5 * rqr * inv_r5 * inv_r2;
-    [radial * dx + qx * inv_r5, radial * dy + qy * inv_r5, radial * dz + qz * inv_r5, -(m * inv_r + 0.5 * rqr * inv_r5)]
-}
-
-/// Particle term: softened (eq. 15) inside 2h_jk, Newtonian outside, without branches;
-/// a coincident particle (the receiver itself) contributes nothing.
-#[inline(always)]
-fn particle_term(dx: f64, dy: f64, dz: f64, m: f64, hjk: f64) -> [f64; 4] {
-    let r2 = dx * dx + dy * dy + dz * dz;
-    let same = r2 == 0.0;
-    let r2s = if same { 1.0 } else { r2 };
-    let m = if same { 0.0 } else { m };
-    let (f, gp) = softened_pair_branchless(r2s, hjk);
-    [-m * f * dx, -m * f * dy, -m * f * dz, -m * gp]
-}
-
-/// SIMD multipole term for 8 cells (same formula as `cell_term`); q: the six quadrupole
-/// components, each for the 8 cells.
-#[inline(always)]
-fn cell_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, q: [f64x8; 6]) -> [f64x8; 4] {
+fn cell_term<T: Real>(dx: T, dy: T, dz: T, m: T, q: [T; 6]) -> [T; 4] {
     let [q0, q1, q2, q3, q4, q5] = q;
     let r2 = dx * dx + dy * dy + dz * dz;
-    let inv_r = rsqrt(r2);
+    let inv_r = r2.rsqrt();
     let inv_r2 = inv_r * inv_r;
     let inv_r3 = inv_r * inv_r2;
     let inv_r5 = inv_r3 * inv_r2;
@@ -147,54 +121,48 @@ fn cell_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, q: [f64x8; 6]) -> [f6
     let qy = q3 * dx + q1 * dy + q5 * dz;
     let qz = q4 * dx + q5 * dy + q2 * dz;
     let rqr = dx * qx + dy * qy + dz * qz;
-    let radial = -(m * inv_r3) - f64x8::splat(2.5) * rqr * inv_r5 * inv_r2;
-    [radial * dx + qx * inv_r5, radial * dy + qy * inv_r5, radial * dz + qz * inv_r5, -(m * inv_r + f64x8::splat(0.5) * rqr * inv_r5)]
+    let radial = -(m * inv_r3) - T::splat(2.5) * rqr * inv_r5 * inv_r2;
+    [radial * dx + qx * inv_r5, radial * dy + qy * inv_r5, radial * dz + qz * inv_r5, -(m * inv_r + T::splat(0.5) * rqr * inv_r5)]
 }
 
-/// SIMD particle term for 8 sources (same formula as `particle_term`).
+/// Particle term: the softened pair of eq. 15 (`gravity::softened`) for sources at
+/// (dx, dy, dz) of mass m, the acceleration's mass factor chosen by `part`, the potential
+/// whole; a coincident source (the receiver itself) contributes nothing.
 #[inline(always)]
-fn particle_term_x8(dx: f64x8, dy: f64x8, dz: f64x8, m: f64x8, hjk: f64x8) -> [f64x8; 4] {
-    let one = f64x8::ONE;
+fn particle_term<T: Real>(dx: T, dy: T, dz: T, m: T, hjk: T, part: Part) -> [T; 4] {
     let r2 = dx * dx + dy * dy + dz * dz;
-    let same = r2.simd_eq(f64x8::ZERO);
-    let r2 = same.select(one, r2);
-    let m = same.select(f64x8::ZERO, m);
-    let inv_r = rsqrt(r2);
-    let r = r2 * inv_r;
-    let inv_h = recip(hjk);
-    let q = r * inv_h;
-    let q2 = q * q;
-    let q3 = q2 * q;
-    let c = f64x8::splat;
-    let m_in = q3 * (c(4.0 / 3.0) + q2 * (c(-6.0 / 5.0) + c(0.5) * q));
-    let m_mid = c(-1.0 / 15.0) + q3 * (c(8.0 / 3.0) + q * (c(-3.0) + q * (c(6.0 / 5.0) - q * c(1.0 / 6.0))));
-    let g_in = c(7.0 / 5.0) + q2 * (c(-2.0 / 3.0) + q2 * (c(3.0 / 10.0) - q * c(0.1)));
-    let g_mid = c(8.0 / 5.0) - c(1.0 / 15.0) * hjk * inv_r + q2 * (c(-4.0 / 3.0) + q * (one + q * (c(-3.0 / 10.0) + q * c(1.0 / 30.0))));
-    let inner = q.simd_lt(one);
-    let outer = q.simd_ge(c(2.0));
-    let mq = outer.select(one, inner.select(m_in, m_mid));
-    let g = outer.select(inv_r, inv_h * inner.select(g_in, g_mid));
-    let f = m * mq * inv_r * inv_r * inv_r;
+    if T::all((T::splat(4.0) * hjk * hjk).le(r2)) {
+        // every source beyond the kernel support: Newtonian (most of a list; M = 1 there)
+        let inv_r = r2.rsqrt();
+        let f = m * inv_r * inv_r * inv_r;
+        return [-(f * dx), -(f * dy), -(f * dz), -(m * inv_r)];
+    }
+    let same = r2.eq(T::splat(0.0));
+    let r2 = T::select(same, T::splat(1.0), r2);
+    let m = T::select(same, T::splat(0.0), m);
+    let (m_q, g, inv_r) = softened(r2, hjk);
+    let f = m * part_factor(m_q, part) * inv_r * inv_r * inv_r;
     [-(f * dx), -(f * dy), -(f * dz), -(m * g)]
 }
 
 /// Sums one particle's interaction list (G = 1): full chunks of 8 with SIMD, the
-/// remainder scalar.  The summation order is fixed, so results are reproducible.
+/// remainder with the same functions on scalars.  The summation order is fixed, so
+/// results are reproducible.
 #[inline]
-fn evaluate(s: &Scratch, x: &Vec3, hj: f64) -> (Vec3, f64) {
+fn evaluate(s: &Scratch, x: &Vec3, hj: f64, part: Part) -> (Vec3, f64) {
     let (x0, y0, z0) = (f64x8::splat(x[0]), f64x8::splat(x[1]), f64x8::splat(x[2]));
     let mut acc = [f64x8::ZERO; 4];
+    let mut tail = [0.0f64; 4];
     let nc = s.cx.len();
     let full = nc - nc % LANES;
     for i in (0..full).step_by(LANES) {
         let r = i..i + LANES;
         let q = std::array::from_fn(|k| load(&s.cq[k][r.clone()]));
-        let t = cell_term_x8(x0 - load(&s.cx[r.clone()]), y0 - load(&s.cy[r.clone()]), z0 - load(&s.cz[r.clone()]), load(&s.cm[r.clone()]), q);
+        let t = cell_term(x0 - load(&s.cx[r.clone()]), y0 - load(&s.cy[r.clone()]), z0 - load(&s.cz[r.clone()]), load(&s.cm[r.clone()]), q);
         for c in 0..4 {
             acc[c] += t[c];
         }
     }
-    let mut tail = [0.0f64; 4];
     for i in full..nc {
         let t = cell_term(x[0] - s.cx[i], x[1] - s.cy[i], x[2] - s.cz[i], s.cm[i], std::array::from_fn(|k| s.cq[k][i]));
         for c in 0..4 {
@@ -207,19 +175,20 @@ fn evaluate(s: &Scratch, x: &Vec3, hj: f64) -> (Vec3, f64) {
     let half = f64x8::splat(0.5);
     for i in (0..full).step_by(LANES) {
         let r = i..i + LANES;
-        let t = particle_term_x8(
+        let t = particle_term(
             x0 - load(&s.px[r.clone()]),
             y0 - load(&s.py[r.clone()]),
             z0 - load(&s.pz[r.clone()]),
             load(&s.pm[r.clone()]),
             half * (hj8 + load(&s.ph[r])),
+            part,
         );
         for c in 0..4 {
             acc[c] += t[c];
         }
     }
     for i in full..np {
-        let t = particle_term(x[0] - s.px[i], x[1] - s.py[i], x[2] - s.pz[i], s.pm[i], 0.5 * (hj + s.ph[i]));
+        let t = particle_term(x[0] - s.px[i], x[1] - s.py[i], x[2] - s.pz[i], s.pm[i], 0.5 * (hj + s.ph[i]), part);
         for c in 0..4 {
             tail[c] += t[c];
         }
@@ -228,43 +197,12 @@ fn evaluate(s: &Scratch, x: &Vec3, hj: f64) -> (Vec3, f64) {
     ([total(0), total(1), total(2)], total(3))
 }
 
-/// `softened_pair` with both kernel branches evaluated and selected, for SIMD.
-#[inline(always)]
-fn softened_pair_branchless(r2: f64, hjk: f64) -> (f64, f64) {
-    let inv_r = 1.0 / r2.sqrt();
-    let r = r2 * inv_r;
-    let inv_h = 1.0 / hjk;
-    let q = r * inv_h;
-    let q2 = q * q;
-    let q3 = q2 * q;
-    let m_in = q3 * (4.0 / 3.0 + q2 * (-6.0 / 5.0 + 0.5 * q));
-    let m_mid = -1.0 / 15.0 + q3 * (8.0 / 3.0 + q * (-3.0 + q * (6.0 / 5.0 - q / 6.0)));
-    let g_in = 7.0 / 5.0 + q2 * (-2.0 / 3.0 + q2 * (3.0 / 10.0 - q / 10.0));
-    let g_mid = 8.0 / 5.0 - 1.0 / (15.0 * q) + q2 * (-4.0 / 3.0 + q * (1.0 + q * (-3.0 / 10.0 + q / 30.0)));
-    let inner = q < 1.0;
-    let outer = q >= 2.0;
-    let m = if outer { 1.0 } else if inner { m_in } else { m_mid };
-    let g = if outer { inv_r } else { inv_h * if inner { g_in } else { g_mid } };
-    (m * inv_r * inv_r * inv_r, g)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gravity::softened_pair;
 
-    #[test]
-    fn branchless_pair_equals_reference() {
-        for i in 1..500 {
-            let r = i as f64 * 0.011;
-            let h = 0.7;
-            let (f0, g0) = softened_pair(r * r, h);
-            let (f1, g1) = softened_pair_branchless(r * r, h);
-            assert!((f0 - f1).abs() <= 1e-12 * f0.abs(), "r={r}: {f0} vs {f1}");
-            assert!((g0 - g1).abs() <= 1e-12 * g0.abs(), "r={r}: {g0} vs {g1}");
-        }
-    }
-
+    /// The SIMD lanes of both terms agree with the scalar evaluation of the same functions
+    /// (they differ only in the 1/√x and 1/x estimates).
     #[test]
     fn simd_terms_equal_scalar_terms() {
         let mut rng = crate::sample::Rng::new(5);
@@ -274,14 +212,16 @@ mod tests {
             let h: [f64; 8] = std::array::from_fn(|_| 0.1 + 2.0 * rng.uniform());
             let q: Vec<[f64; 6]> = (0..8).map(|_| std::array::from_fn(|_| 0.01 * rng.normal())).collect();
             let v = |a: [f64; 8]| f64x8::from(a);
-            let tp = particle_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), v(h));
-            let tc = cell_term_x8(v(d[0]), v(d[1]), v(d[2]), v(m), std::array::from_fn(|k| v(std::array::from_fn(|l| q[l][k]))));
-            for l in 0..8 {
-                let sp = particle_term(d[0][l], d[1][l], d[2][l], m[l], h[l]);
-                let sc = cell_term(d[0][l], d[1][l], d[2][l], m[l], q[l]);
-                for c in 0..4 {
-                    assert!((tp[c].to_array()[l] - sp[c]).abs() <= 1e-13 * (1.0 + sp[c].abs()));
-                    assert!((tc[c].to_array()[l] - sc[c]).abs() <= 1e-13 * (1.0 + sc[c].abs()));
+            for part in [Part::Whole, Part::Far] {
+                let tp = particle_term(v(d[0]), v(d[1]), v(d[2]), v(m), v(h), part);
+                let tc = cell_term(v(d[0]), v(d[1]), v(d[2]), v(m), std::array::from_fn(|k| v(std::array::from_fn(|l| q[l][k]))));
+                for l in 0..8 {
+                    let sp = particle_term(d[0][l], d[1][l], d[2][l], m[l], h[l], part);
+                    let sc = cell_term(d[0][l], d[1][l], d[2][l], m[l], q[l]);
+                    for c in 0..4 {
+                        assert!((tp[c].to_array()[l] - sp[c]).abs() <= 1e-13 * (1.0 + sp[c].abs()));
+                        assert!((tc[c].to_array()[l] - sc[c]).abs() <= 1e-13 * (1.0 + sc[c].abs()));
+                    }
                 }
             }
         }

@@ -9,7 +9,7 @@ mod morton;
 use crate::particles::{Particles, Vec3};
 use rayon::prelude::*;
 
-pub use morton::morton_order;
+pub use morton::{morton_order, morton_order_into, MortonScratch};
 
 #[derive(Clone, Debug, Default)]
 pub struct Node {
@@ -74,12 +74,18 @@ impl Tree {
     /// Builds the tree over particles that are already in Morton order (`keys` are
     /// their sorted Morton keys, as returned with the order by `morton_order`).
     pub fn build(p: &Particles, keys: &[u64], leaf_size: usize, group_size: usize) -> Tree {
-        let n = p.len();
-        let mut nodes = Vec::with_capacity(2 * n / leaf_size.max(1) + 16);
-        build_range(&mut nodes, keys, 0, n, 0, leaf_size);
-        compute_moments(&mut nodes, p);
-        let groups = find_groups(&nodes, group_size);
-        Tree { nodes, groups }
+        let mut tree = Tree::default();
+        tree.rebuild(p, keys, leaf_size, group_size);
+        tree
+    }
+
+    /// `build` into this tree, reusing its buffers.
+    pub fn rebuild(&mut self, p: &Particles, keys: &[u64], leaf_size: usize, group_size: usize) {
+        self.nodes.clear();
+        build_range(&mut self.nodes, keys, 0, p.len(), 0, leaf_size);
+        compute_moments(&mut self.nodes, p);
+        self.groups.clear();
+        find_groups(&self.nodes, group_size, &mut self.groups);
     }
 }
 
@@ -213,8 +219,7 @@ fn compute_moments(nodes: &mut [Node], p: &Particles) {
     });
 }
 
-fn find_groups(nodes: &[Node], group_size: usize) -> Vec<u32> {
-    let mut groups = Vec::new();
+fn find_groups(nodes: &[Node], group_size: usize, groups: &mut Vec<u32>) {
     let mut i = 0;
     while i < nodes.len() {
         if nodes[i].leaf || nodes[i].count as usize <= group_size {
@@ -224,7 +229,6 @@ fn find_groups(nodes: &[Node], group_size: usize) -> Vec<u32> {
             i += 1;
         }
     }
-    groups
 }
 
 /// Splits `data` into consecutive mutable chunks with the given lengths, so that

@@ -17,8 +17,23 @@ fn spread_bits(v: u64) -> u64 {
 
 /// Returns the permutation that sorts `pos` along the Morton curve of their bounding
 /// cube, and the sorted keys.  Ties are broken by index, so the order depends on the
-/// positions only: the same positions always give the same tree.
+/// positions (and their current order) only: the same arrays always give the same tree.
 pub fn morton_order(pos: &[Vec3]) -> (Vec<u32>, Vec<u64>) {
+    let mut s = MortonScratch::default();
+    morton_order_into(pos, &mut s);
+    (s.order, s.keys)
+}
+
+/// The buffers of `morton_order_into`, kept from one step to the next.
+#[derive(Clone, Debug, Default)]
+pub struct MortonScratch {
+    pub order: Vec<u32>,
+    pub keys: Vec<u64>,
+    pairs: Vec<(u64, u32)>,
+}
+
+/// `morton_order` into reused buffers: `s.order` and `s.keys`.
+pub fn morton_order_into(pos: &[Vec3], s: &mut MortonScratch) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in pos {
@@ -30,20 +45,20 @@ pub fn morton_order(pos: &[Vec3]) -> (Vec<u32>, Vec<u64>) {
     let side = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
     let scale = ((1u64 << 21) as f64) / side;
     let max_cell = (1u64 << 21) - 1;
-    let mut pairs: Vec<(u64, u32)> = pos
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let mut key = 0u64;
-            for a in 0..3 {
-                let c = (((p[a] - lo[a]) * scale) as u64).min(max_cell);
-                key |= spread_bits(c) << (2 - a);
-            }
-            (key, i as u32)
-        })
-        .collect();
-    pairs.par_sort_unstable();
-    pairs.into_iter().map(|(k, i)| (i, k)).unzip()
+    s.pairs.clear();
+    s.pairs.par_extend(pos.par_iter().enumerate().map(|(i, p)| {
+        let mut key = 0u64;
+        for a in 0..3 {
+            let c = (((p[a] - lo[a]) * scale) as u64).min(max_cell);
+            key |= spread_bits(c) << (2 - a);
+        }
+        (key, i as u32)
+    }));
+    s.pairs.par_sort_unstable();
+    s.order.clear();
+    s.keys.clear();
+    s.order.extend(s.pairs.iter().map(|&(_, i)| i));
+    s.keys.extend(s.pairs.iter().map(|&(k, _)| k));
 }
 
 #[cfg(test)]

@@ -1,0 +1,70 @@
+//! Minimum time of each evaluation phase over repeats, on the benchmark configuration
+//! (`cargo run --release --example phase_times -- 21200 20`): the minimum is robust to a
+//! noisy machine, for comparing two builds of one phase.
+use protoimpact_engine::gravity::{tree::tree_gravity, Part};
+use protoimpact_engine::neighbours::{self, NeighbourLists};
+use protoimpact_engine::sph::{self, ForceInputs, ForceScratch};
+use protoimpact_engine::tree::{morton_order, Tree};
+use protoimpact_engine::{sample, Eos, NeighbourCount, Params, Polytrope};
+use std::time::Instant;
+
+fn min_time(repeats: usize, mut f: impl FnMut()) -> f64 {
+    (0..repeats)
+        .map(|_| {
+            let t0 = Instant::now();
+            f();
+            t0.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).map(|s| s.parse().expect("N")).unwrap_or(21_200);
+    let repeats: usize = args.get(2).map(|s| s.parse().expect("repeats")).unwrap_or(20);
+    let mut params = Params::default();
+    params.sph.count = NeighbourCount::Within2H;
+    // Shape overrides for tuning: PI_LEAF, PI_GROUP, PI_THETA.
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    if let Some(v) = env("PI_LEAF") {
+        params.tree.leaf_size = v as usize;
+    }
+    if let Some(v) = env("PI_GROUP") {
+        params.tree.group_size = v as usize;
+    }
+    if let Some(v) = env("PI_THETA") {
+        params.gravity.theta = v;
+    }
+    let mut p = sample::two_spheres(n, 32.0, 2.0, 1);
+    let (order, keys) = morton_order(&p.pos);
+    p.permute(&order);
+    let tree = Tree::build(&p, &keys, params.tree.leaf_size, params.tree.group_size);
+    let eos = Polytrope::new(0.5, 4.0).unwrap();
+    let (mut lists, mut rho, mut ns, mut n2) = (NeighbourLists::default(), vec![0.0; n], vec![0u32; n], vec![0u32; n]);
+    let t_tree = min_time(repeats, || {
+        let (order, keys) = morton_order(&p.pos);
+        let mut q = p.clone();
+        q.permute(&order);
+        std::hint::black_box(Tree::build(&q, &keys, params.tree.leaf_size, params.tree.group_size));
+    });
+    let t_nb = min_time(repeats, || neighbours::build(&tree, &p, 2.0, usize::MAX, &mut lists, &mut rho, &mut ns, &mut n2).unwrap());
+    let (mut pr, mut c) = (vec![0.0; n], vec![0.0; n]);
+    sph::equation_of_state(&eos, &rho, &mut pr, &mut c);
+    let inp = ForceInputs { pos: &p.pos, vel: &p.vel, mass: &p.mass, h: &p.h, rho: &rho, pressure: &pr, sound: &c };
+    let (mut acc, mut near, mut mu, mut scratch) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![0.0; n], ForceScratch::default());
+    let t_hydro = min_time(repeats, || sph::forces(&inp, &lists, &params.sph, Some(1.0), &mut scratch, &mut acc, &mut near, &mut mu));
+    let (mut ag, mut pot) = (vec![[0.0; 3]; n], vec![0.0; n]);
+    let t_grav = min_time(repeats, || {
+        tree_gravity(&tree, &p, 1.0, params.gravity.theta, Part::Far, &mut ag, &mut pot);
+    });
+    let _ = eos.name();
+    println!(
+        "N={n} threads={}: tree {:.2} ms, neighbours {:.2} ms, hydro {:.2} ms, gravity {:.2} ms (min of {repeats}); {} pairs listed",
+        rayon::current_num_threads(),
+        1e3 * t_tree,
+        1e3 * t_nb,
+        1e3 * t_hydro,
+        1e3 * t_grav,
+        lists.total()
+    );
+}
