@@ -6,8 +6,8 @@
 //! distances, and reused by the force loop (DESIGN performance notes).
 //!
 //! The search narrows in three stages: each interaction group (≤ `group_size` particles)
-//! walks the tree once and gathers the particles of every leaf within its reach; each
-//! subgroup of ≤ `SUBGROUP` particles keeps the ones within its own reach; each particle tests those, eight at a
+//! walks the tree once and lists every leaf within its reach; each subgroup of ≤ `SUBGROUP`
+//! particles gathers the particles of the listed leaves within its own reach; each particle tests those, eight at a
 //! time.  The lists are stored per group, each particle's list padded to a multiple of
 //! eight lanes with the particle's own index (a pair at distance 0 contributes nothing),
 //! so the force loop runs on whole SIMD chunks.  All buffers are kept and reused from one
@@ -121,9 +121,8 @@ struct Candidates {
 }
 
 impl Candidates {
-    /// Empties the set, with room for `capacity` entries and the padding.
-    fn reset(&mut self, capacity: usize) {
-        self.len = 0;
+    /// Makes room for `capacity` entries and the padding, keeping the entries in use.
+    fn grow(&mut self, capacity: usize) {
         let cap = capacity + LANES;
         if self.x.len() < cap {
             for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.h, &mut self.m] {
@@ -153,16 +152,48 @@ impl Candidates {
     }
 }
 
-/// The search filters a group's candidates for each of its subtrees of at most this many
-/// particles (or leaves) before testing them particle by particle.
+/// The search filters a group's leaves for each of its subtrees of at most this many
+/// particles (or leaves) before testing their particles one by one.
 const SUBGROUP: usize = 16;
+
+/// The leaves within reach of a group: their particle ranges, boxes and largest h, one
+/// array each (SIMD loads), padded to a multiple of `LANES` with boxes that reach nothing.
+#[derive(Default)]
+struct Leaves {
+    start: Vec<u32>,
+    count: Vec<u32>,
+    lo: [Vec<f64>; 3],
+    hi: [Vec<f64>; 3],
+    h: Vec<f64>,
+}
+
+impl Leaves {
+    fn clear(&mut self) {
+        self.start.clear();
+        self.count.clear();
+        self.lo.iter_mut().chain(self.hi.iter_mut()).for_each(|v| v.clear());
+        self.h.clear();
+    }
+    fn push(&mut self, start: u32, count: u32, lo: [f64; 3], hi: [f64; 3], h: f64) {
+        self.start.push(start);
+        self.count.push(count);
+        for a in 0..3 {
+            self.lo[a].push(lo[a]);
+            self.hi[a].push(hi[a]);
+        }
+        self.h.push(h);
+    }
+    fn pad(&mut self) {
+        while self.h.len() % LANES != 0 {
+            self.push(0, 0, [f64::INFINITY; 3], [f64::INFINITY; 3], 0.0);
+        }
+    }
+}
 
 /// Per-thread search scratch, kept across steps.
 #[derive(Default)]
 struct Scratch {
-    /// the leaves within reach of the group: (first particle, count)
-    leaves: Vec<(u32, u32)>,
-    group: Candidates,
+    leaves: Leaves,
     sub: Candidates,
 }
 
@@ -170,10 +201,9 @@ thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
-/// The particles of every leaf within reach of the box of `gn` (the group).
-fn gather_group_candidates(tree: &Tree, gn: &Node, p: &Particles, count_factor: f64, leaves: &mut Vec<(u32, u32)>, out: &mut Candidates) {
-    leaves.clear();
-    let mut total = 0;
+/// Every leaf within reach of the box of `gn` (the group).
+fn gather_group_leaves(tree: &Tree, gn: &Node, count_factor: f64, out: &mut Leaves) {
+    out.clear();
     let mut i = 0;
     while i < tree.nodes.len() {
         let n = &tree.nodes[i];
@@ -181,43 +211,58 @@ fn gather_group_candidates(tree: &Tree, gn: &Node, p: &Particles, count_factor: 
         if box_box_dist2(&gn.bmin, &gn.bmax, &n.bmin, &n.bmax) >= r * r {
             i = n.next as usize;
         } else if n.leaf {
-            leaves.push((n.start, n.count));
-            total += n.count as usize;
+            out.push(n.start, n.count, n.bmin, n.bmax, n.h_max);
             i = n.next as usize;
         } else {
             i += 1;
         }
     }
-    out.reset(total);
-    for &(start, count) in leaves.iter() {
-        for k in start as usize..(start + count) as usize {
+    out.pad();
+}
+
+/// The particles of the group's leaves within reach of the box of `node` (a subgroup).
+fn subgroup_candidates(node: &Node, leaves: &Leaves, p: &Particles, count_factor: f64, out: &mut Candidates) {
+    let c = f64x8::splat;
+    let (lo, hi) = (node.bmin, node.bmax);
+    let (h_s, cf) = (c(node.h_max), c(count_factor));
+    let mut total = 0usize;
+    let mut passing = [0u32; 64];
+    let mut n_pass = 0usize;
+    out.len = 0;
+    for b in (0..leaves.h.len()).step_by(LANES) {
+        let r = b..b + LANES;
+        // box–box distance per axis
+        let d = |a: usize| (c(lo[a]) - load(&leaves.hi[a][r.clone()])).max(load(&leaves.lo[a][r.clone()]) - c(hi[a])).max(f64x8::ZERO);
+        let (dx, dy, dz) = (d(0), d(1), d(2));
+        let reach = search_reach(h_s, load(&leaves.h[r.clone()]), cf);
+        let mut bits = (dx * dx + dy * dy + dz * dz).simd_lt(reach * reach).to_bitmask();
+        while bits != 0 {
+            let l = b + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if n_pass == passing.len() {
+                copy_leaves(&passing, leaves, p, &mut total, out);
+                n_pass = 0;
+            }
+            passing[n_pass] = l as u32;
+            n_pass += 1;
+        }
+    }
+    copy_leaves(&passing[..n_pass], leaves, p, &mut total, out);
+    out.pad();
+}
+
+/// Appends the particles of the leaves `which` to `out`.
+fn copy_leaves(which: &[u32], leaves: &Leaves, p: &Particles, total: &mut usize, out: &mut Candidates) {
+    let more: usize = which.iter().map(|&l| leaves.count[l as usize] as usize).sum();
+    *total += more;
+    out.grow(*total);
+    for &l in which {
+        let start = leaves.start[l as usize] as usize;
+        for k in start..start + leaves.count[l as usize] as usize {
             let x = p.pos[k];
             out.put(x[0], x[1], x[2], p.h[k], p.mass[k], k as u32);
         }
     }
-    out.pad();
-}
-
-/// The group's candidates within reach of the box of `node` (a subgroup).
-fn filter_candidates(node: &Node, group: &Candidates, count_factor: f64, out: &mut Candidates) {
-    out.reset(group.len());
-    let c = f64x8::splat;
-    let (lo, hi) = (node.bmin, node.bmax);
-    let (h_l, cf) = (c(node.h_max), c(count_factor));
-    for b in (0..group.len()).step_by(LANES) {
-        let r = b..b + LANES;
-        // distance from each candidate to the subgroup's box, per axis
-        let d = |v: f64x8, a: usize| (c(lo[a]) - v).max(v - c(hi[a])).max(f64x8::ZERO);
-        let (dx, dy, dz) = (d(load(&group.x[r.clone()]), 0), d(load(&group.y[r.clone()]), 1), d(load(&group.z[r.clone()]), 2));
-        let reach = search_reach(h_l, load(&group.h[r]), cf);
-        let mut bits = (dx * dx + dy * dy + dz * dz).simd_lt(reach * reach).to_bitmask();
-        while bits != 0 {
-            let i = b + bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            out.put(group.x[i], group.y[i], group.z[i], group.h[i], group.m[i], group.idx[i]);
-        }
-    }
-    out.pad();
 }
 
 /// What one particle's search found.
@@ -318,8 +363,8 @@ pub fn build(
             let stored_before = stored.load(Ordering::Relaxed);
             let mut listed = 0usize;
             SCRATCH.with(|s| {
-                let Scratch { leaves, group: group_cand, sub: sub_cand } = &mut *s.borrow_mut();
-                gather_group_candidates(tree, gn, p, count_factor, leaves, group_cand);
+                let Scratch { leaves, sub: sub_cand } = &mut *s.borrow_mut();
+                gather_group_leaves(tree, gn, count_factor, leaves);
                 let end = gn.next as usize;
                 let mut i = g as usize;
                 while i < end {
@@ -328,7 +373,7 @@ pub fn build(
                         i += 1;
                         continue;
                     }
-                    filter_candidates(sub, group_cand, count_factor, sub_cand);
+                    subgroup_candidates(sub, leaves, p, count_factor, sub_cand);
                     for j in sub.range() {
                         let found = search_particle(j, p, sub_cand, count_factor, out);
                         let local = j - gn.start as usize;
