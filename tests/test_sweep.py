@@ -495,7 +495,14 @@ def test_map_figure_for_a_swept_mass_ratio(tmp_path):
     with Image.open(png) as im:
         im.verify()
     assert pdf.stat().st_size > 0
-    assert [s[2] for s in sf.phase_spans([0.5, 1.0, 2.0], ["merging", "merging", "passing"])] == ["I", "V"]
+
+
+def test_phase_spans_put_each_boundary_halfway_between_runs_of_different_phase():
+    from protoimpact.analysis.outcome import phase_spans
+
+    spans = phase_spans([2.0, 0.5, 1.0], ["passing", "merging", "merging"])  # unsorted input
+    assert spans == [(0.5, 1.5, "I"), (1.5, 2.0, "V")]
+    assert phase_spans([], []) == []
 
 
 def test_plot_and_movie_of_a_run(local_sweep, tmp_path, capsys):

@@ -172,7 +172,7 @@ def write_json(rows: list[dict[str, Any]], path: str) -> None:
     from pathlib import Path
 
     from . import __version__
-    from .run import write_json_atomic
+    from .files import write_json_atomic
 
     doc = {"protoimpact_version": __version__, "machine": platform.machine(), "python": sys.version.split()[0],
            "cpu_count": os.cpu_count(), "results": rows}

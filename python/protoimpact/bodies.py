@@ -37,6 +37,7 @@ import numpy as np
 
 from . import __version__
 from .engine import Simulation
+from .files import atomic_hdf5, json_default, remove_stale_temporaries
 from .state_file import read_state, state_problem, write_state
 from .polytrope import Polytrope
 
@@ -105,7 +106,7 @@ class BodyRequest:
         }
 
     def digest(self) -> str:
-        text = json.dumps(self.key(), sort_keys=True, default=_json_default)
+        text = json.dumps(self.key(), sort_keys=True, default=json_default)
         return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -245,25 +246,17 @@ class _Saver:
     def save(self, stage: str, sim: Simulation, extra: dict[str, Any]) -> None:
         if self.path is None:
             return
-        import h5py
-
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        try:
-            with h5py.File(tmp, "w") as f:
-                f.attrs["key"] = _key_text(self.request)
-                f.attrs["stage"] = stage
-                f.attrs["elapsed_s"] = self.elapsed()
-                write_state(f.create_group("state"), sim.checkpoint())
-                for name, value in extra.items():
-                    if isinstance(value, np.ndarray):
-                        f[name] = value
-                    else:
-                        f.attrs[name] = value
-            os.replace(tmp, self.path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        with atomic_hdf5(self.path) as f:
+            f.attrs["key"] = _key_text(self.request)
+            f.attrs["stage"] = stage
+            f.attrs["elapsed_s"] = self.elapsed()
+            write_state(f.create_group("state"), sim.checkpoint())
+            for name, value in extra.items():
+                if isinstance(value, np.ndarray):
+                    f[name] = value
+                else:
+                    f.attrs[name] = value
         self.last = time.monotonic()
 
 
@@ -412,35 +405,19 @@ def cache_dir() -> Path:
     return Path(base) / "protoimpact" / "bodies"
 
 
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.floating,)):
-        return float(obj)
-    raise TypeError(f"not JSON serialisable: {obj!r}")
-
-
 def _key_text(request: BodyRequest) -> str:
-    return json.dumps(request.key(), sort_keys=True, default=_json_default)
+    return json.dumps(request.key(), sort_keys=True, default=json_default)
 
 
 def _write_body(path: Path, request: BodyRequest, body: RelaxedBody) -> None:
-    import h5py
-
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["key"] = _key_text(request)
-            f.attrs["report"] = json.dumps(body.report, default=_json_default)
-            f.attrs["particle_mass"] = body.particle_mass
-            f["positions"] = body.positions
-            f["h"] = body.h
-            f["density"] = body.density
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_hdf5(path) as f:
+        f.attrs["key"] = _key_text(request)
+        f.attrs["report"] = json.dumps(body.report, default=json_default)
+        f.attrs["particle_mass"] = body.particle_mass
+        f["positions"] = body.positions
+        f["h"] = body.h
+        f["density"] = body.density
 
 
 def _read_body(path: Path, request: BodyRequest) -> RelaxedBody:
@@ -464,6 +441,8 @@ def get_body(request: BodyRequest, *, cache: bool = True, progress: Callable[[st
     one interrupted by a crash, a Ctrl-C or the end of a batch allocation goes on where it was.
     """
     path = cache_dir() / f"body-{request.digest()}.h5"
+    if cache:
+        remove_stale_temporaries(path.parent)  # of relaxations killed while they saved
     if cache and path.exists():
         try:
             body = _read_body(path, request)

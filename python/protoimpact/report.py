@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
+from .analysis.outcome import phase_spans
 from .crosssection import cross_section_factors, effective_radius_factor
 from .paper import IV_V_BRACKET
 from .paper import TABLE_3 as PAPER_TABLE_3
@@ -50,7 +51,7 @@ def _png_data(path: Path) -> str:
 
 def build_report(sweep_dir: str | Path) -> dict[str, Path]:
     """Writes summary.csv, figures/, results.json and report.html into the sweep folder."""
-    from .run import write_json_atomic, write_text_atomic
+    from .files import write_json_atomic, write_text_atomic
 
     root = Path(sweep_dir)
     cat_path = root / "catalog.sqlite"
@@ -96,7 +97,7 @@ def build_report(sweep_dir: str | Path) -> dict[str, Path]:
             table3 = {"M_m": {"f1": f_m[0], "f2": f_m[1], "sqrt_f1": effective_radius_factor(f_m[0])},
                       "M_m+M_b": {"f1": f_mb[0], "f2": f_mb[1], "sqrt_f1": effective_radius_factor(f_mb[0])}}
         results["groups"].append({"mass_ratio": q, "vinf": v, "gamma": g, "n_runs": len(members),
-                                  "phases": [list(s) for s in sf.phase_spans(x, states)],
+                                  "phases": [list(s) for s in phase_spans(x, states)],
                                   "boundaries": _boundaries(members), "table3": table3})
     # beyond the paper: maps over (x, mass ratio | v_∞ | γ) when the sweep varies them
     for axis, label in (("mass_ratio", "$M_i/M_t$"), ("vinf", r"$v_\infty/v_{esc}$"), ("gamma", r"$\gamma$")):

@@ -16,16 +16,25 @@ this order to the final snapshot, with every threshold a parameter (fractions of
 5. **merging** — otherwise, when the central body and merging aggregates hold ≥ ``major`` of M_i
    (phase I).
 6. otherwise **undetermined** (reported, never forced into a class).
+
+Each state is one of the paper's phases along x (Fig. 8, SPEC §7): :data:`PHASE_OF_STATE`, and
+:func:`phase_spans` gives the x ranges of a sweep's phases.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["OutcomeRules", "outcome_state", "STATES"]
+__all__ = ["OutcomeRules", "outcome_state", "STATES", "PHASE_OF_STATE", "phase_spans"]
 
 STATES = ("merging", "multiple impact", "disruption escaping", "trapping", "passing", "undetermined")
+
+#: outcome state → the paper's phase (Fig. 8; SPEC §7: I merging, II multiple impact, III
+#: disruption escaping, IV trapping, V passing)
+PHASE_OF_STATE = {"merging": "I", "multiple impact": "II", "disruption escaping": "III", "trapping": "IV",
+                  "passing": "V", "undetermined": "?"}
 
 
 @dataclass(frozen=True)
@@ -63,3 +72,21 @@ def outcome_state(result: dict[str, Any], rules: OutcomeRules = OutcomeRules()) 
     if red["M_m"] >= rules.major:
         return "merging"
     return "undetermined"
+
+
+def phase_spans(x: Sequence[float], states: Sequence[str]) -> list[tuple[float, float, str]]:
+    """Contiguous x ranges (from, to, phase) of one phase along a sweep, each boundary halfway
+    between the neighbouring runs of different phase."""
+    order = sorted(range(len(x)), key=lambda i: x[i])
+    xs = [float(x[i]) for i in order]
+    phases = [PHASE_OF_STATE.get(states[i], "?") for i in order]
+    spans = []
+    start = xs[0] if xs else 0.0
+    for k in range(1, len(xs)):
+        if phases[k] != phases[k - 1]:
+            mid = 0.5 * (xs[k - 1] + xs[k])
+            spans.append((start, mid, phases[k - 1]))
+            start = mid
+    if xs:
+        spans.append((start, xs[-1], phases[-1]))
+    return spans

@@ -2,37 +2,33 @@
 
 from __future__ import annotations
 
-import json
 import math
 from typing import Any
 
 from .. import units
+from ..files import json_default, write_json_atomic
 
 __all__ = ["to_jsonable", "write_json", "format_table"]
 
 
 def to_jsonable(obj: Any) -> Any:
-    """Strict JSON: private keys (``_label``) dropped, inf/NaN → null, numpy → Python."""
-    import numpy as np
-
+    """Strict JSON: private keys (``_label``) dropped, inf/NaN → null, numpy → Python.  (A walk, not
+    a ``json.dumps`` default: that is never called for floats, so it could not turn NaN into null.)"""
     if isinstance(obj, dict):
         return {k: to_jsonable(v) for k, v in obj.items() if not str(k).startswith("_")}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    try:
+        return to_jsonable(json_default(obj))  # numpy arrays and scalars
+    except TypeError:
+        return obj
 
 
 def write_json(result: dict[str, Any], path) -> None:
-    from ..run import write_text_atomic
-    from pathlib import Path
-
-    write_text_atomic(Path(path), json.dumps(to_jsonable(result), indent=2, allow_nan=False) + "\n")
+    """The result as strict JSON at ``path``, written atomically."""
+    write_json_atomic(path, to_jsonable(result), allow_nan=False)
 
 
 def _num(x: float, fmt: str = ".4g") -> str:

@@ -7,32 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PHASE_OF_STATE", "phase_spans", "figure_mass", "figure_angular_momentum", "figure_largest", "save",
-           "PAPER_BOUNDARIES"]
+from ..analysis.outcome import phase_spans
+from ..paper import PHASE_BOUNDARIES as PAPER_BOUNDARIES  # (SPEC §7, Fig. 8)
 
-#: outcome state → the paper's phase (Fig. 8)
-PHASE_OF_STATE = {"merging": "I", "multiple impact": "II", "disruption escaping": "III", "trapping": "IV",
-                  "passing": "V", "undetermined": "?"}
+__all__ = ["figure_mass", "figure_angular_momentum", "figure_largest", "save", "PAPER_BOUNDARIES"]
+
 PHASE_COLOURS = {"I": "#d9e6f2", "II": "#f2e6d9", "III": "#e6f2d9", "IV": "#f2d9e6", "V": "#e8e8e8", "?": "#ffffff"}
-from ..paper import PHASE_BOUNDARIES as PAPER_BOUNDARIES  # noqa: E402  (SPEC §7, Fig. 8)
-
-
-def phase_spans(x: Sequence[float], states: Sequence[str]) -> list[tuple[float, float, str]]:
-    """Contiguous x ranges of one phase; boundaries halfway between neighbours of different phase."""
-    if not len(x):
-        return []
-    order = np.argsort(x)
-    xs = np.asarray(x, dtype=float)[order]
-    ph = [PHASE_OF_STATE.get(states[i], "?") for i in order]
-    spans = []
-    start = xs[0]
-    for k in range(1, len(xs)):
-        if ph[k] != ph[k - 1]:
-            mid = 0.5 * (xs[k - 1] + xs[k])
-            spans.append((start, mid, ph[k - 1]))
-            start = mid
-    spans.append((start, xs[-1], ph[-1]))
-    return spans
 
 
 def _shade(ax, spans, paper: bool) -> None:
