@@ -5,11 +5,10 @@ import itertools
 import json
 import math
 
-import h5py
 import numpy as np
 import pytest
 
-from protoimpact import engine, units
+from protoimpact import engine
 from protoimpact.analysis import (AnalysisError, AnalysisParams, ParticleSet, analyze, analyze_file,
                                   classify_orbit, hill_radius, mass_radius, orbit_from_state)
 from protoimpact.analysis.report import format_table, to_jsonable
@@ -306,35 +305,11 @@ def test_vector_isolation_option_runs_and_differs_in_definition(synthetic):
 
 
 # --------------------------------------------------------------------------- files
-def _write_swift(path, ps, *, length_cm, mass_g, time_s, kernel_gamma=1.825742, sound=True, drop=None):
-    with h5py.File(path, "w") as f:
-        u = f.create_group("Units")
-        u.attrs["Unit mass in cgs (U_M)"] = [mass_g]
-        u.attrs["Unit length in cgs (U_L)"] = [length_cm]
-        u.attrs["Unit time in cgs (U_t)"] = [time_s]
-        u.attrs["Unit current in cgs (U_I)"] = [1.0]
-        u.attrs["Unit temperature in cgs (U_T)"] = [1.0]
-        f.create_group("Header").attrs["Time"] = [0.0]
-        p = f.create_group("PartType0")
-        lu = units.LENGTH_SI * 100 / length_cm
-        mu = units.MASS_SI * 1000 / mass_g
-        tu = units.TIME_SI / time_s
-        data = {"Coordinates": ps.positions * lu, "Velocities": ps.velocities * lu / tu, "Masses": ps.masses * mu,
-                "SmoothingLengths": ps.h * lu * 2 / kernel_gamma, "Densities": ps.density * mu / lu**3,
-                "Pressures": ps.pressure * mu / (lu * tu**2), "ParticleIDs": np.arange(len(ps.masses)) + 100,
-                "MaterialIDs": np.where(ps.origin == 1, 401, 400)}
-        if sound:
-            data["SoundSpeeds"] = ps.sound_speed * lu / tu
-        for name, arr in data.items():
-            if name != drop:
-                p[name] = arr
-
-
-def test_swift_snapshot_in_cgs_gives_the_same_answer(synthetic, tmp_path):
+def test_swift_snapshot_in_cgs_gives_the_same_answer(synthetic, tmp_path, write_swift_layout):
     ps, truth = synthetic
     direct = analyze(ps)
     path = tmp_path / "swift.hdf5"
-    _write_swift(path, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)  # km, 10^24 g, s
+    write_swift_layout(path, ps, extra=("sound_speed",))  # km, 10^24 g, s
     for load in ({"impactor_material": 401}, {"impactor_ids": (4100, 4100 + 470)}):
         res = analyze_file(path, **load, r_t=1.0, m_t=1.0)
         assert [a["n"] for a in res["aggregates"]] == [a["n"] for a in direct["aggregates"]]
@@ -343,14 +318,14 @@ def test_swift_snapshot_in_cgs_gives_the_same_answer(synthetic, tmp_path):
         assert res["central"]["mass"] == pytest.approx(direct["central"]["mass"], rel=1e-12)
     # without SoundSpeeds, c from γ
     path2 = tmp_path / "nosound.hdf5"
-    _write_swift(path2, ps, length_cm=1e5, mass_g=1e24, time_s=1.0, sound=False)
+    write_swift_layout(path2, ps)  # SWIFT's planetary scheme writes no SoundSpeeds
     with pytest.raises(AnalysisError, match="give gamma"):
         analyze_file(path2, impactor_material=401)
     res = analyze_file(path2, impactor_material=401, gamma=4.0, r_t=1.0, m_t=1.0)
     np.testing.assert_array_equal(res["_label"], direct["_label"])
 
 
-def test_bad_snapshots_are_named(synthetic, tmp_path):
+def test_bad_snapshots_are_named(synthetic, tmp_path, write_swift_layout):
     ps, _ = synthetic
     with pytest.raises(SnapshotError, match="no such snapshot"):
         analyze_file(tmp_path / "missing.hdf5")
@@ -359,11 +334,11 @@ def test_bad_snapshots_are_named(synthetic, tmp_path):
     with pytest.raises(SnapshotError, match="junk.hdf5: not a readable HDF5"):
         analyze_file(junk)
     nodens = tmp_path / "nodens.hdf5"
-    _write_swift(nodens, ps, length_cm=1e5, mass_g=1e24, time_s=1.0, drop="Densities")
+    write_swift_layout(nodens, ps, drop=("density",))
     with pytest.raises(SnapshotError, match="PartType0/Densities"):
         analyze_file(nodens, impactor_material=401)
     full = tmp_path / "full.hdf5"
-    _write_swift(full, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)
+    write_swift_layout(full, ps)
     with pytest.raises(AnalysisError, match="tell the target and impactor apart"):
         analyze_file(full)
     cut = tmp_path / "cut.hdf5"
@@ -372,10 +347,10 @@ def test_bad_snapshots_are_named(synthetic, tmp_path):
         analyze_file(cut, impactor_material=401)
 
 
-def test_an_impactor_selection_that_matches_none_or_all_particles_is_named(synthetic, tmp_path):
+def test_an_impactor_selection_that_matches_none_or_all_particles_is_named(synthetic, tmp_path, write_swift_layout):
     ps, _ = synthetic
     path = tmp_path / "swift.hdf5"
-    _write_swift(path, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)  # ParticleIDs 100 … 100 + n − 1
+    write_swift_layout(path, ps)  # ParticleIDs 100 … 100 + n − 1
     with pytest.raises(AnalysisError, match=r"selects none of the .* ParticleIDs 100 …"):
         analyze_file(path, impactor_ids=(0, 100))  # 0-based IDs where the file's start at 100
     with pytest.raises(AnalysisError, match="selects all of the"):
@@ -391,10 +366,10 @@ def test_an_impactor_selection_that_matches_none_or_all_particles_is_named(synth
     ({"r_t": 1.0, "m_t": 1.0, "gamma": 1.0}, "gamma"),
     ({"r_t": 1.0, "m_t": 1.0, "l_ini": math.inf}, "l_ini must be finite"),
 ])
-def test_bad_target_or_angular_momentum_values_are_named(synthetic, tmp_path, load, problem):
+def test_bad_target_or_angular_momentum_values_are_named(synthetic, tmp_path, write_swift_layout, load, problem):
     ps, _ = synthetic
     path = tmp_path / "swift.hdf5"
-    _write_swift(path, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)
+    write_swift_layout(path, ps, extra=("sound_speed",))
     with pytest.raises(AnalysisError, match=problem):
         analyze_file(path, impactor_material=401, **load)
 
@@ -436,13 +411,13 @@ def test_outcome_rules_in_order():
 
 
 def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(synthetic, tmp_path,
-                                                                               with_closed_stdout):
+                                                                               with_closed_stdout, write_swift_layout):
     """`protoimpact analyze snap --json out | head` closes stdout early; the file must survive."""
     from protoimpact.cli import main
 
     ps, _ = synthetic
     snap = tmp_path / "swift.hdf5"
-    _write_swift(snap, ps, length_cm=1e5, mass_g=1e24, time_s=1.0)
+    write_swift_layout(snap, ps, extra=("sound_speed",))
     out = tmp_path / "result.json"
 
     status = with_closed_stdout(main, ["analyze", str(snap), "--impactor-material", "401", "--target-radius", "1",

@@ -57,3 +57,17 @@ def test_stale_temporaries_of_dead_writers_are_removed_and_live_ones_kept(tmp_pa
     assert remove_stale_temporaries(tmp_path) == [dead]
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])
     assert remove_stale_temporaries(tmp_path / "missing") == []
+
+
+def test_resume_removes_what_a_killed_run_left_half_written(tmp_path):
+    from protoimpact.config import RunConfig, dump_toml
+    from protoimpact.run import RunFolder, resume_run
+
+    folder = RunFolder(tmp_path / "run")
+    folder.snapshots.mkdir(parents=True)
+    folder.config.write_text(dump_toml(RunConfig(x=1.0, particles=1000)))
+    folder.info.write_text(json.dumps({"status": "done"}))  # nothing to run: only the clean-up
+    stale = folder.snapshots / f".snapshot_0001.hdf5.{_dead_pid()}.tmp"
+    stale.write_text("partial")
+    resume_run(folder.path, quiet=True)
+    assert not stale.exists() and os.listdir(folder.snapshots) == []

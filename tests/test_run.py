@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from protoimpact import units
 from protoimpact.cli import main
 from protoimpact.config import ConfigError, RunConfig, dump_toml, from_dict, load_config
 from protoimpact.run import RunError, RunFolder, resume_run, snapshot_times, start_run
@@ -148,8 +149,9 @@ def test_snapshots_hold_origin_ids_and_exact_times(reference_run):
     for snap, t in zip(snaps, [0, 0.1, 0.2, 0.3]):
         assert snap.time_t_p == pytest.approx(t, abs=1e-12)
         assert np.bincount(snap["origin"]).tolist() == [943, 57]
+        np.testing.assert_array_equal(snap["material"], np.where(snap["origin"] == 1, 901, 900))
         np.testing.assert_array_equal(snap["ids"], np.arange(1000))
-        assert snap.parameters["x"] == 0.8 and snap.parameters["G"] == 1.0
+        assert snap.parameters["x"] == 0.8 and snap.run_name == f.path.name
     first = snaps[0]
     # the encounter of SPEC §3: centre of mass at the origin and at rest, separation 5 R_t
     m, pos, vel = first["masses"], first["positions"], first["velocities"]
@@ -159,6 +161,53 @@ def test_snapshots_hold_origin_ids_and_exact_times(reference_run):
     d = np.average(pos[imp], axis=0, weights=m[imp]) - np.average(pos[~imp], axis=0, weights=m[~imp])
     assert np.linalg.norm(d) == pytest.approx(5.0, rel=1e-9)
     assert np.allclose(first["internal_energy"], first["pressure"] / (3.0 * first["density"]))
+
+
+def test_a_fresh_runs_snapshot_is_read_by_swiftsimio_with_every_field_and_its_units(reference_run,
+                                                                                   check_swiftsimio_reads):
+    from protoimpact.snapshot import INTERNAL_UNITS
+
+    path = reference_run.final_snapshot()
+    snap = read_snapshot(path)
+    data = check_swiftsimio_reads(path, snap.fields, INTERNAL_UNITS)
+    assert len(snap.fields) == 15  # every field of the registry
+    assert data.metadata.code["Code"] == b"protoimpact" and data.metadata.run_name == "ref"
+    assert float(data.metadata.time.to("s").value) == pytest.approx(0.3 * units.T_P_SECONDS, rel=5e-5)
+
+
+def test_the_snapshot_says_what_its_analysis_needs(reference_run):
+    """R_t, M_t, L_ini, γ and the viscosity come from the file (its Collision group): the
+    analysis reads only the file."""
+    from protoimpact.analysis import load_particles
+    from protoimpact.run import describe_collision
+
+    snap = read_snapshot(reference_run.final_snapshot())
+    assert snap.collision == describe_collision(small())
+    ps = load_particles(reference_run.final_snapshot())
+    c = snap.collision
+    assert (ps.r_t, ps.m_t, ps.gamma, ps.l_ini) == (c.target_radius, c.target_mass, c.gamma, c.l_ini)
+    assert ps.viscosity == {"alpha": 1.0, "beta": 2.0, "eta2": 0.01}
+
+
+def test_the_pipeline_analyses_a_finished_run_once(reference_run, tmp_path):
+    """A run done without its analysis (run.start_run alone, or a process killed between the two)
+    gets it from the pipeline: analysis.json and the outcome in run.json."""
+    import shutil
+
+    from protoimpact.analysis import analyze_file
+    from protoimpact.pipeline import resume_collision
+
+    copy = tmp_path / "copy"
+    shutil.copytree(reference_run.path, copy)
+    folder = RunFolder(copy)
+    assert not folder.analysis.exists()
+    resume_collision(copy, quiet=True)
+    saved = json.loads(folder.analysis.read_text())
+    assert saved["outcome"] == folder.read_info()["outcome"] == analyze_file(folder.final_snapshot())["outcome"]
+    assert saved["l_ini_source"] == "given"
+    before = folder.analysis.stat().st_mtime_ns
+    resume_collision(copy, quiet=True)
+    assert folder.analysis.stat().st_mtime_ns == before
 
 
 def _compare_final_states(a: RunFolder, b: RunFolder):
@@ -237,6 +286,8 @@ def test_kill_minus_9_then_resume_gives_the_uninterrupted_result(long_reference,
     subprocess.run(_cli("run", "--quiet", "--resume", str(out)), check=True, timeout=300)
     assert folder.read_info()["status"] == "done"
     _compare_final_states(ref, folder)
+    # the resumed run removed what the killed one left half-written
+    assert not [p.name for p in (*folder.path.iterdir(), *folder.snapshots.iterdir()) if p.name.endswith(".tmp")]
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])

@@ -35,7 +35,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     # (`protoimpact bench --json out | head`) or a crash cannot lose what was measured.
     if args.analysis:
         from pathlib import Path
-        from .run import write_json_atomic
+        from .files import write_json_atomic
 
         rows = [bench.measure_analysis(n) for n in args.sizes]
         if args.json:
@@ -77,12 +77,11 @@ def cmd_body(args: argparse.Namespace) -> int:
 
 def cmd_encounter(args: argparse.Namespace) -> int:
     from .encounter import encounter_from_polytropes
-    from .polytrope import Polytrope
+    from .polytrope import target_and_impactor
 
     if not (args.mass_ratio > 0 and args.mass_ratio <= 1):
         raise ValueError(f"--mass-ratio must be in (0, 1], got {args.mass_ratio}")
-    target = Polytrope.from_mass(1.0, gamma=args.gamma)
-    impactor = Polytrope.from_mass(args.mass_ratio, gamma=args.gamma, k=target.k)
+    target, impactor = target_and_impactor(1.0, args.mass_ratio, args.gamma)
     enc = encounter_from_polytropes(target, impactor, x=args.x, v_inf=args.vinf,
                                     d0=None if args.separation is None else args.separation * target.radius)
     _print_summary(enc.summary(), args.json)
@@ -128,7 +127,7 @@ def run_config_from_args(args: argparse.Namespace):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from . import run as runmod
+    from .pipeline import resume_collision, run_collision
 
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     if args.resume:
@@ -138,9 +137,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         out = args.out or f"run-x{config.x:g}-N{config.particles}"
     try:
         if args.resume:
-            folder = runmod.resume_run(out, quiet=args.quiet, log=log)
+            folder = resume_collision(out, quiet=args.quiet, log=log)
         else:
-            folder = runmod.start_run(config, out, quiet=args.quiet, log=log)
+            folder = run_collision(config, out, quiet=args.quiet, log=log)
     except KeyboardInterrupt:
         print(f"interrupted: continue with `protoimpact run --resume {out}`", file=sys.stderr)
         return 130

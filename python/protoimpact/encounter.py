@@ -34,6 +34,7 @@ __all__ = [
     "Encounter",
     "make_encounter",
     "encounter_from_polytropes",
+    "collision_encounter",
     "mutual_escape_speed",
     "parabolic_angular_momentum",
     "integrate_relative_orbit",
@@ -350,6 +351,17 @@ def encounter_from_polytropes(
         g=target.g,
         allow_heavier_impactor=allow_heavier_impactor,
     )
+
+
+def collision_encounter(target_mass: float, mass_ratio: float, gamma: float, *, x: float, vinf: float,
+                        separation: float) -> Encounter:
+    """The encounter of a run: the bodies of :func:`protoimpact.polytrope.target_and_impactor`
+    (M_t [M⊕], M_i/M_t, γ) with pericentre x (R_t + R_i), v_∞ in units of v_esc, starting
+    ``separation`` R_t apart (SPEC §3).  ValueError for an inadmissible orbit."""
+    from .polytrope import target_and_impactor
+
+    target, impactor = target_and_impactor(target_mass, mass_ratio, gamma)
+    return encounter_from_polytropes(target, impactor, x=x, v_inf=vinf, d0=separation * target.radius)
 
 
 def integrate_relative_orbit(

@@ -28,6 +28,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
 __all__ = [
+    "target_and_impactor",
     "LaneEmden",
     "lane_emden",
     "polytropic_index",
@@ -437,3 +438,11 @@ def _check_positive(**values: float) -> None:
     for name, value in values.items():
         if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a finite positive number; got {value!r}")
+
+
+def target_and_impactor(target_mass: float, mass_ratio: float, gamma: float) -> tuple[Polytrope, Polytrope]:
+    """The two bodies of a collision (SPEC §2): the target of mass ``target_mass`` [M⊕] with the
+    Earth-normalised K of eq. 16, and the impactor of mass ``mass_ratio`` × M_t with the same γ and K
+    (so that R_i/R_t follows the mass–radius relation at fixed K)."""
+    target = Polytrope.from_mass(target_mass, gamma=gamma)
+    return target, Polytrope.from_mass(target_mass * mass_ratio, gamma=gamma, k=target.k)

@@ -7,8 +7,9 @@ Run folder::
                          reports, encounter, steps, wall time, time per phase
     history.csv          energy, momentum and angular momentum every ``history_every`` steps
     checkpoint.h5        the latest complete engine state (bitwise restart)
-    analysis.json        the aggregate analysis of the final snapshot (SPEC §5–7)
-    snapshots/snapshot_NNNN.hdf5
+    analysis.json        the aggregate analysis of the final snapshot (SPEC §5–7), written by
+                         :mod:`protoimpact.pipeline` once the run is done (this module knows no analysis)
+    snapshots/snapshot_NNNN.hdf5   self-describing, in SWIFT's layout (:mod:`protoimpact.snapshot`)
 
 Every file is written atomically (temporary name + rename).  A checkpoint is written after
 every snapshot, every ``checkpoint_every`` wall-clock seconds and on Ctrl-C; ``resume`` restarts
@@ -39,19 +40,20 @@ import numpy as np
 from . import __version__, units
 from .bodies import BodyRequest, RelaxSettings, RelaxedBody, get_body
 from .config import ConfigError, RunConfig, dump_toml, load_config
-from .encounter import Encounter, encounter_from_polytropes
+from .encounter import Encounter, collision_encounter
 from .engine import Simulation, num_threads
-from .polytrope import Polytrope
-from .snapshot import Snapshot, atomic_path, write_snapshot
+from .polytrope import Polytrope, target_and_impactor
+from .files import atomic_hdf5, remove_stale_temporaries, write_json_atomic, write_text_atomic
+from .snapshot import (MATERIAL_IMPACTOR, MATERIAL_TARGET, ORIGIN_IMPACTOR, ORIGIN_TARGET, Collision, Snapshot,
+                       write_snapshot)
 from .state_file import read_state, state_problem, write_state
 from .stopping import stop_requested
 
 __all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "snapshot_times",
-           "build_initial_conditions", "HISTORY_COLUMNS"]
+           "build_initial_conditions", "describe_collision", "run_lock", "HISTORY_COLUMNS"]
 
 HISTORY_COLUMNS = ("step", "time", "time_tP", "dt", "e_kin", "e_int", "e_grav", "e_tot",
                    "px", "py", "pz", "lx", "ly", "lz")
-ORIGIN_TARGET, ORIGIN_IMPACTOR = 0, 1
 
 
 class RunError(RuntimeError):
@@ -60,28 +62,6 @@ class RunError(RuntimeError):
 
 def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    tmp = atomic_path(path)
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    write_text_atomic(path, json.dumps(data, indent=2, default=_json_default) + "\n")
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {obj!r}")
 
 
 def snapshot_times(config: RunConfig) -> list[float]:
@@ -114,8 +94,7 @@ class InitialConditions:
 
 def body_requests(config: RunConfig) -> tuple[BodyRequest, BodyRequest]:
     """The two relaxed-body requests of a run (shared through the cache by every run alike)."""
-    target = Polytrope.from_mass(config.target_mass, gamma=config.gamma)
-    impactor = Polytrope.from_mass(config.target_mass * config.mass_ratio, gamma=config.gamma, k=target.k)
+    target, impactor = target_and_impactor(config.target_mass, config.mass_ratio, config.gamma)
     engine = config.engine_params()
     relax = RelaxSettings(relax_time=config.relax_time, damping_time=config.damping_time,
                           check_time=config.check_time)
@@ -126,9 +105,8 @@ def body_requests(config: RunConfig) -> tuple[BodyRequest, BodyRequest]:
 
 def make_run_encounter(config: RunConfig) -> Encounter:
     """The point-mass orbit of the run (SPEC §3); ValueError for an inadmissible one."""
-    req_t, req_i = body_requests(config)
-    return encounter_from_polytropes(req_t.polytrope, req_i.polytrope, x=config.x, v_inf=config.vinf,
-                                     d0=config.separation * req_t.polytrope.radius)
+    return collision_encounter(config.target_mass, config.mass_ratio, config.gamma, x=config.x, vinf=config.vinf,
+                               separation=config.separation)
 
 
 def build_initial_conditions(config: RunConfig, progress: Callable[[str], None] | None = None) -> InitialConditions:
@@ -214,24 +192,16 @@ def prepare_run_folder(path: str | os.PathLike) -> RunFolder:
 # ----------------------------------------------------------------------------------------
 def write_checkpoint(folder: RunFolder, sim: Simulation, *, next_snapshot: int, history: list[tuple],
                      wall_time: float, config: RunConfig) -> None:
-    import h5py
-
     state = sim.checkpoint()
-    tmp = atomic_path(folder.checkpoint)
-    try:
-        with h5py.File(tmp, "w") as f:
-            write_state(f.create_group("state"), state)
-            f["history"] = np.array(history, dtype=float).reshape(-1, len(HISTORY_COLUMNS))
-            f.attrs["history_columns"] = ",".join(HISTORY_COLUMNS)
-            f.attrs["next_snapshot"] = next_snapshot
-            f.attrs["wall_time_s"] = wall_time
-            f.attrs["config_digest"] = config.digest()
-            f.attrs["version"] = __version__
-            f.attrs["threads"] = num_threads()
-        os.replace(tmp, folder.checkpoint)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_hdf5(folder.checkpoint) as f:
+        write_state(f.create_group("state"), state)
+        f["history"] = np.array(history, dtype=float).reshape(-1, len(HISTORY_COLUMNS))
+        f.attrs["history_columns"] = ",".join(HISTORY_COLUMNS)
+        f.attrs["next_snapshot"] = next_snapshot
+        f.attrs["wall_time_s"] = wall_time
+        f.attrs["config_digest"] = config.digest()
+        f.attrs["version"] = __version__
+        f.attrs["threads"] = num_threads()
 
 
 def read_checkpoint(folder: RunFolder, config: RunConfig) -> dict[str, Any]:
@@ -279,19 +249,24 @@ def _history_csv(history: list[tuple]) -> str:
     return buf.getvalue()
 
 
-def _snapshot_of(sim: Simulation, config: RunConfig, index: int) -> Snapshot:
+def describe_collision(config: RunConfig) -> Collision:
+    """What every snapshot of the run says about its collision (the analysis reads it there)."""
+    return Collision.describe(**{key: getattr(config, key) for key in Collision.run_settings()})
+
+
+def _snapshot_of(sim: Simulation, config: RunConfig, collision: Collision, index: int, name: str) -> Snapshot:
     rho, p = sim.density, sim.pressure
     acc_h, acc_g = sim.acc_hydro, sim.acc_grav
+    origin = sim.tags.astype(np.int8)
     fields = {
         "positions": sim.positions, "velocities": sim.velocities, "masses": sim.masses, "h": sim.h,
         "density": rho, "pressure": p, "internal_energy": p / ((config.gamma - 1.0) * rho),
         "sound_speed": sim.sound_speed, "potential": sim.potential, "acceleration": acc_h + acc_g,
-        "acc_hydro": acc_h, "n_sph": sim.n_sph, "ids": np.arange(len(rho), dtype=np.int64),
-        "origin": sim.tags.astype(np.int8),
+        "acc_hydro": acc_h, "n_sph": sim.n_sph, "ids": np.arange(len(rho), dtype=np.uint64),
+        "material": np.where(origin == ORIGIN_IMPACTOR, MATERIAL_IMPACTOR, MATERIAL_TARGET), "origin": origin,
     }
-    params = {**config.to_dict(), "G": 1.0, "K": Polytrope.from_mass(config.target_mass, gamma=config.gamma).k,
-              "snapshot_index": index}
-    return Snapshot(time=sim.time, fields=fields, parameters=params, step=sim.steps)
+    return Snapshot(time=sim.time, fields=fields, collision=collision,
+                    parameters={**config.to_dict(), "snapshot_index": index}, step=sim.steps, run_name=name)
 
 
 class _Progress:
@@ -326,7 +301,7 @@ class _Progress:
 
 
 @contextlib.contextmanager
-def _run_lock(folder: RunFolder, wait: bool):
+def run_lock(folder: RunFolder, wait: bool):
     """One process at a time works in a run folder (``fcntl.flock`` on ``.lock``); the lock dies
     with its process, so a killed run never blocks its resumption."""
     handle = open(folder.path / ".lock", "a+")
@@ -345,7 +320,7 @@ def start_run(config: RunConfig, out: str | os.PathLike, *, quiet: bool = False,
     """Runs ``config`` from the start into the new folder ``out`` (which must be empty)."""
     make_run_encounter(config)  # refuse an impossible orbit before touching the disk
     folder = prepare_run_folder(out)
-    with _run_lock(folder, wait=False):
+    with run_lock(folder, wait=False):
         return _start_locked(folder, config, quiet, log)
 
 
@@ -372,7 +347,9 @@ def resume_run(out: str | os.PathLike, *, quiet: bool = False, log: Callable[[st
     folder = RunFolder(out)
     if not folder.config.is_file():
         raise RunError(f"{folder.path} is not a run folder (no config.toml)")
-    with _run_lock(folder, wait=wait):
+    with run_lock(folder, wait=wait):
+        for place in (folder.path, folder.snapshots):  # left by a process killed while it wrote them
+            remove_stale_temporaries(place)
         return _resume_locked(folder, quiet, log)
 
 
@@ -417,6 +394,7 @@ def _new_info(config: RunConfig) -> dict[str, Any]:
 def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str, Any], *, next_snapshot: int,
            history: list[tuple], wall_before: float, quiet: bool) -> RunFolder:
     times = snapshot_times(config)
+    collision = describe_collision(config)
     started = time.perf_counter()
     last_checkpoint = time.monotonic()
     progress = _Progress(config, sim.time / units.T_P, quiet)
@@ -443,7 +421,7 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         nonlocal index, at_snapshot
         if history[-1][0] != sim.steps:  # the snapshot's step gets a history row
             history.append(_history_row(sim))
-        write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, index))
+        write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, collision, index, folder.path.name))
         index += 1
         at_snapshot = False
 
@@ -492,20 +470,5 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
     timers = sim.timers()
     info.update(status="done", finished=_now(), wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P,
                 phase_seconds_this_session=timers, snapshots=len(times))
-    _analyse_final(folder, info)
     write_json_atomic(folder.info, info)
     return folder
-
-
-def _analyse_final(folder: RunFolder, info: dict[str, Any]) -> None:
-    """analysis.json of the final snapshot (SPEC §5–7); a failure is recorded, not fatal."""
-    from .analysis import analyze_file
-    from .analysis.report import write_json
-
-    try:
-        result = analyze_file(folder.final_snapshot())
-        write_json(result, folder.analysis)
-        info["outcome"] = result["outcome"]
-        info.pop("analysis_error", None)
-    except Exception as exc:  # the run itself is complete; keep its result and say what failed
-        info["analysis_error"] = f"{type(exc).__name__}: {exc}"

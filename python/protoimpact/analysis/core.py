@@ -53,9 +53,9 @@ class ParticleSet:
 
     origin: 0 = target, 1 = impactor.  contact: the per-unit-mass eq. 17 sum (scalar) and
     acc_hydro: the pressure + viscosity acceleration; both computed by :func:`with_hydro` when
-    missing.  Context: the target's model radius r_t and mass m_t (for the 1.1 R_t sphere and
-    the mass–radius relation with gamma), l_ini (eq. 22; None → the snapshot's own L_z),
-    viscosity parameters for the eq. 17 force, and g.
+    missing.  Context: the target's model radius r_t [R⊕] and mass m_t [M⊕] (for the 1.1 R_t
+    sphere and the mass–radius relation with gamma; r_t None → R(m_t) by that relation, SPEC §2),
+    l_ini (eq. 22; None → the snapshot's own L_z), viscosity parameters for the eq. 17 force, and g.
     """
 
     positions: np.ndarray
@@ -67,7 +67,7 @@ class ParticleSet:
     sound_speed: np.ndarray
     origin: np.ndarray
     time: float = 0.0
-    r_t: float = 1.0
+    r_t: float | None = None
     m_t: float = 1.0
     gamma: float = 4.0
     l_ini: float | None = None
@@ -102,14 +102,20 @@ class ParticleSet:
     def _check_context(self) -> None:
         from ..polytrope import validate_gamma
 
-        for name in ("m_t", "r_t", "g"):  # (m_t first: a default r_t is computed from it)
+        def check_positive(name: str) -> None:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
                 raise AnalysisError(f"{self.source}: {name} must be a finite number > 0, got {value!r}")
+
+        check_positive("m_t")
         try:
             validate_gamma(self.gamma)
         except ValueError as exc:
             raise AnalysisError(f"{self.source}: {exc}") from None
+        if self.r_t is None:  # (after m_t and γ: the default is computed from them)
+            self.r_t = mass_radius(self.m_t, self.gamma)
+        check_positive("r_t")
+        check_positive("g")
         if self.l_ini is not None and not math.isfinite(self.l_ini):
             raise AnalysisError(f"{self.source}: l_ini must be finite (0: no angular momentum to share), got {self.l_ini!r}")
 

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import from_dict
+from ..files import remove_stale_temporaries
 from ..stopping import stop_cleanly_on_signals, stop_requested
 from .adopt import adopt_summary
 from .catalog import Catalog, CatalogError
@@ -66,15 +67,15 @@ def execute_run(config: dict[str, Any], folder: str, threads: int | None = None)
         raise KeyboardInterrupt("the sweep is stopping: run not started")
     if threads:
         os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
-    from ..run import RunFolder, resume_run, start_run
+    from ..pipeline import resume_collision, run_collision
 
     cfg = from_dict(config, "sweep task")
     path = Path(folder)
     if (path / "config.toml").exists():
-        resume_run(path, quiet=True, wait=True)  # an orphaned worker may still finish it: wait
+        resume_collision(path, quiet=True, wait=True)  # an orphaned worker may still finish it: wait
     else:
-        start_run(cfg, path, quiet=True)
-    return summarise(RunFolder(path).path)
+        run_collision(cfg, path, quiet=True)
+    return summarise(path)
 
 
 def _init_worker(threads: int) -> None:
@@ -145,6 +146,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
     sf.path.mkdir(parents=True, exist_ok=True)
     sf.runs.mkdir(exist_ok=True)
     with _sweep_lock(sf):
+        remove_stale_temporaries(sf.path)  # a report interrupted while it wrote
         catalog = Catalog(sf.catalog)
         try:
             catalog.bind(spec.base_digest(), spec.to_dict())
@@ -187,8 +189,7 @@ def _sweep_lock(sf: SweepFolder):
 def reanalyse(out: str | os.PathLike, log: Callable[[str], None] | None = None) -> int:
     """Re-runs the analysis of every finished run (e.g. after a change of the analysis or its
     rules) and updates analysis.json and the catalogue; returns the number of runs updated."""
-    from ..analysis import analyze_file
-    from ..analysis.report import write_json
+    from ..pipeline import analyse_run
     from ..run import RunFolder
 
     sf = SweepFolder(out)
@@ -203,7 +204,7 @@ def reanalyse(out: str | os.PathLike, log: Callable[[str], None] | None = None) 
                     absent += 1
                     continue
                 folder = RunFolder(sf.runs / row["folder"])
-                write_json(analyze_file(folder.final_snapshot()), folder.analysis)
+                analyse_run(folder)
                 catalog.update_result(row["id"], summarise(folder.path))
                 count += 1
             if log:
