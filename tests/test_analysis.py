@@ -4,6 +4,7 @@ answers, SWIFT snapshots, bad input."""
 import itertools
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -21,26 +22,37 @@ M0 = 1.06 / 21_200  # the paper's particle mass
 
 
 # --------------------------------------------------------------------------- Table 1
-def _orbit_for(s: bool, p: bool, u: bool):
-    """(a, e) with the given P and U for contact 2, Hill radius 240."""
-    if u:
-        return (-5.0, 1.5) if p else (-0.5, 1.5)  # hyperbolas: q = |a|(e − 1) = 2.5 or 0.25
-    return (10.0, 0.5) if p else (10.0, 0.9)      # q = 5 or 1, apocentre 15 or 19 < R_h
+#: The paper's Table 1 (SPEC §6), its five rows with each "—" (either) written out: (s, P, U) →
+#: class, s = r_a·v_a > 0, P = pericentre > R_c + R_a, U = e > 1 or a(1 + e) > R_h.
+TABLE_1 = {
+    (True, True, True): "escaping", (True, False, True): "escaping",  # row 1: true, —, true
+    (False, True, True): "escaping",                                  # row 2: false, true, true
+    (True, True, False): "bounded", (False, True, False): "bounded",  # row 3: —, true, false
+    (True, False, False): "merging",                                  # row 4: true, false, false
+    (False, False, True): "merging", (False, False, False): "merging",  # row 5: false, false, —
+}
+CONTACT, HILL = 2.0, 240.0  # R_c + R_a and R_h of these cases
 
 
-@pytest.mark.parametrize("s, p, u", list(itertools.product([True, False], repeat=3)))
-def test_classify_orbit_reproduces_all_eight_rows_of_table_1(s, p, u):
-    a, e = _orbit_for(s, p, u)
-    expected = ("escaping" if (s and u) or (not s and p and u) else
-                "bounded" if p and not u else "merging")
-    assert classify_orbit(a, e, s, 2.0, 240.0) == expected
-    # Table 1 read row by row
-    table = {(True, True): "escaping", (False, True): "escaping"} if u else {}
+def _orbits_for(p: bool, u: bool) -> list[tuple[float, float]]:
+    """(a, e) with pericentre above CONTACT iff p and leaving the Hill sphere iff u; for u both
+    ways of leaving it: a hyperbola, and an ellipse whose apocentre lies beyond HILL."""
     if not u:
-        table = {(True, True): "bounded", (False, True): "bounded", (True, False): "merging", (False, False): "merging"}
-    if u and not p and not s:
-        table[(False, False)] = "merging"
-    assert classify_orbit(a, e, s, 2.0, 240.0) == table.get((s, p), expected)
+        return [(10.0, 0.5)] if p else [(10.0, 0.9)]    # q = 5 or 1, apocentre 15 or 19
+    return [(-5.0, 1.5), (200.0, 0.5)] if p else [(-0.5, 1.5), (200.0, 0.995)]  # q = 2.5, 100 | 0.25, 1
+
+
+@pytest.mark.parametrize("row, cls", list(TABLE_1.items()), ids=[f"s={s}-P={p}-U={u}" for s, p, u in TABLE_1])
+def test_classify_orbit_gives_each_of_the_eight_rows_of_table_1(row, cls):
+    s, p, u = row
+    for a, e in _orbits_for(p, u):
+        q = a * (1 - e) if e < 1 else abs(a) * (e - 1)
+        assert (q > CONTACT, e > 1 or a * (1 + e) > HILL) == (p, u)  # the orbit is the row's
+        assert classify_orbit(a, e, s, CONTACT, HILL) == cls, (a, e)
+
+
+def test_table_1_has_eight_rows_and_each_class():
+    assert len(TABLE_1) == 8 and sorted(set(TABLE_1.values())) == ["bounded", "escaping", "merging"]
 
 
 def test_leaving_the_hill_sphere_on_an_ellipse_is_escaping():
@@ -199,9 +211,6 @@ def test_bookkeeping_partition_and_mass_split(synthetic):
     tot = red["total"]
     assert tot["M_m"] + tot["M_b"] + tot["M_e"] + tot["M_iso"] == pytest.approx(1.0, abs=1e-12)
     assert red["M_b"] == pytest.approx(150 / 460) and red["M_e"] == pytest.approx(150 / 460)
-    # angular momentum: the parts add up to the total by construction
-    parts = red["L_m"] + red["L_b"] + red["L_e"] + red["L_aggregate_spins"] + red["L_isolated"] + red["L_rest"]
-    assert parts == pytest.approx(red["L_total"], abs=1e-12)
     json.dumps(to_jsonable(res), allow_nan=False)
     text = format_table(res)
     assert "central body" in text and "outcome:" in text
@@ -267,6 +276,97 @@ def test_contact_linking_recovers_the_close_clump_as_one_aggregate(synthetic):
     assert agg["class"] == "merging"
 
 
+def _test_seeds() -> list[int]:
+    """Seeds of the randomised oracle tests: PROTOIMPACT_TEST_SEEDS="3,17" (default 0–4)."""
+    return [int(v) for v in os.environ.get("PROTOIMPACT_TEST_SEEDS", "0,1,2,3,4").split(",")]
+
+
+def _groups_by_union_find(n: int, linked_pairs) -> np.ndarray:
+    """Labels of the connected components, by decreasing size, ties by the smallest member."""
+    parent = list(range(n))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for j, k in linked_pairs:
+        parent[find(j)] = find(k)
+    groups: dict[int, list[int]] = {}
+    for j in range(n):
+        groups.setdefault(find(j), []).append(j)
+    label = np.empty(n, dtype=np.int64)
+    for rank, members in enumerate(sorted(groups.values(), key=lambda g: (-len(g), g[0]))):
+        label[members] = rank
+    return label
+
+
+def _clumps_near_the_linking_limit(rng):
+    """Six clumps at 8–40 R_t from a central body of 1 M⊕, unequal masses (0.5–1.5 m₀), each with
+    the spacing of eq. 18's linking length at its distance (×0.6–1.4) and a velocity dispersion at
+    eq. 19's limit (×0.5–1.5): many pairs lie close to either threshold."""
+    m_c, m0, eps_r, eps_v = 1.0, 5e-5, 0.24, 2.0
+    centre = rng.normal(size=3)
+    pos, vel = [], []
+    for _ in range(6):
+        n, d = int(rng.integers(20, 70)), rng.uniform(8.0, 40.0)
+        link = eps_r * (2.0 * m0 / (3.0 * m_c)) ** (1 / 3) * d
+        radius = link * rng.uniform(0.6, 1.4) * (3 * n / (4 * np.pi)) ** (1 / 3)  # spacing ≈ link
+        u = rng.normal(size=3)
+        where = centre + d * u / np.linalg.norm(u)
+        ball = rng.normal(size=(n, 3))
+        ball *= (radius * rng.random(n) ** (1 / 3) / np.linalg.norm(ball, axis=1))[:, None]
+        pos.append(where + ball)
+        sigma = np.sqrt(eps_v * m0 / link) * rng.uniform(0.5, 1.5) / np.sqrt(3)
+        vel.append(rng.normal(scale=0.3, size=3) + rng.normal(scale=sigma, size=(n, 3)))
+    pos, vel = np.concatenate(pos), np.concatenate(vel)
+    mass = m0 * rng.uniform(0.5, 1.5, len(pos))
+    return pos, vel, mass, centre, m_c, float(np.median(mass)), eps_r, eps_v
+
+
+@pytest.mark.parametrize("seed", _test_seeds())
+def test_friends_of_friends_matches_the_all_pairs_oracle(seed):
+    """friends_of_friends (a kd-tree search bounded by ε_r c D/(1 − ε_r c/2), then the exact test)
+    against every pair tested with eqs. 18–21 and joined by union–find (SPEC §5.3)."""
+    from protoimpact.analysis.aggregates import friends_of_friends
+
+    pos, vel, mass, centre, m_c, m0, eps_r, eps_v = _clumps_near_the_linking_limit(np.random.default_rng(seed))
+    n = len(pos)
+    j, k = np.triu_indices(n, 1)
+    r = np.linalg.norm(pos[j] - pos[k], axis=1)                                        # r_jk
+    hill = ((mass[j] + mass[k]) / (3 * m_c)) ** (1 / 3) * np.linalg.norm(centre - 0.5 * (pos[j] + pos[k]), axis=1)
+    v2_over_V2 = np.sum((vel[j] - vel[k]) ** 2, axis=1) / (m0 / r)                     # V_jk² = G m₀/r_jk
+    eq18, eq19 = r / hill < eps_r, v2_over_V2 < eps_v
+    # near the limit: the case tests the thresholds, not clumps that link whatever the rule
+    assert np.sum(np.abs(r / hill / eps_r - 1) < 0.1) > 50, f"seed {seed}"
+    assert np.sum(eq18 & ~eq19) > 0 and np.sum(eq18 & eq19) > 0, f"seed {seed}"
+    expected = _groups_by_union_find(n, zip(j[eq18 & eq19], k[eq18 & eq19]))
+    found = friends_of_friends(pos, vel, mass, centre, m_c, m0, eps_r, eps_v)
+    assert 1 < expected.max() < n - 1, f"seed {seed}: a case of one group or none"
+    assert np.array_equal(found, expected), (
+        f"seed {seed}: {np.sum(found != expected)} of {n} particles labelled otherwise than the all-pairs "
+        f"oracle; rerun with PROTOIMPACT_TEST_SEEDS={seed}")
+
+
+def test_friends_of_friends_links_a_pair_at_the_edge_of_its_search_bound():
+    """The hardest pair for the kd-tree bound: both of the largest mass, one straight outside the
+    other, at 0.999 of eq. 18's limit, which there lies a factor 1/(1 − ε_r c/2) beyond ε_r c D_j
+    (the midpoint is r/2 farther out than the inner particle).  Found whichever comes first."""
+    from protoimpact.analysis.aggregates import friends_of_friends
+
+    m_c, m, eps_r, d_in = 1.0, 1e-4, 0.24, 20.0
+    c = (2 * m / (3 * m_c)) ** (1 / 3)
+    r = 0.999 * eps_r * c * d_in / (1 - 0.5 * eps_r * c)  # r = 0.999 ε_r c (d_in + r/2)
+    assert r > eps_r * c * d_in  # beyond the naive search radius around the inner particle
+    pair = np.array([[d_in, 0.0, 0.0], [d_in + r, 0.0, 0.0]])
+    light = np.array([[0.0, -30.0, 0.0]])  # a third, lighter particle far away: m_max is the pair's
+    for pos in (np.concatenate([pair, light]), np.concatenate([pair[::-1], light])):
+        labels = friends_of_friends(pos, np.zeros((3, 3)), np.array([m, m, m / 2]), np.zeros(3), m_c,
+                                    m, eps_r, eps_v=2.0)
+        assert labels.tolist() == [0, 0, 1]
+
+
 def test_contact_groups_match_brute_force():
     from protoimpact.analysis.aggregates import contact_groups
 
@@ -297,11 +397,65 @@ def test_contact_groups_match_brute_force():
     assert np.all(np.diff(sizes) <= 0) and sizes.max() > 1  # ranked by size; some pairs do link
 
 
-def test_vector_isolation_option_runs_and_differs_in_definition(synthetic):
+def _subset(ps: ParticleSet, keep: np.ndarray) -> ParticleSet:
+    """The particles ``keep`` of ``ps`` (its eq. 17 sums recomputed for them)."""
+    return ParticleSet(positions=ps.positions[keep], velocities=ps.velocities[keep], masses=ps.masses[keep],
+                       h=ps.h[keep], density=ps.density[keep], pressure=ps.pressure[keep],
+                       sound_speed=ps.sound_speed[keep], origin=ps.origin[keep], l_ini=ps.l_ini)
+
+
+def _lz(m, r, v):
+    return float(np.sum(m * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])))
+
+
+def test_angular_momentum_split_of_two_bodies_is_exact(synthetic):
+    """The central body and one aggregate, nothing else: the z angular momentum about the centre of
+    mass is exactly the two spins plus the reduced-mass orbital term (SPEC §7), so nothing is left
+    over (L_rest = 0), and each part is the one computed here from the members."""
+    ps, truth = synthetic
+    keep = np.r_[np.arange(4000), sorted(truth["bounded"])]
+    two = _subset(ps, keep)
+    res = analyze(two)
+    red, label = res["redistribution"], res["_label"]
+    m, r, v = two.masses, two.positions, two.velocities
+    total = _lz(m, r - np.average(r, axis=0, weights=m), v - np.average(v, axis=0, weights=m))
+    central, agg = label == -1, label == 0
+    assert central.sum() == 4000 and agg.sum() == 150
+    parts = {}
+    for name, sel in (("central", central), ("aggregate", agg)):
+        com_r, com_v = np.average(r[sel], axis=0, weights=m[sel]), np.average(v[sel], axis=0, weights=m[sel])
+        parts[name] = (m[sel].sum(), com_r, com_v, _lz(m[sel], r[sel] - com_r, v[sel] - com_v))
+    (m_c, r_c, v_c, spin_c), (m_a, r_a, v_a, spin_a) = parts["central"], parts["aggregate"]
+    orbital = m_c * m_a / (m_c + m_a) * float(np.cross(r_a - r_c, v_a - v_c)[2])
+    assert total == pytest.approx(spin_c + spin_a + orbital, rel=1e-12)  # the decomposition itself
+    assert red["L_total"] * res["l_ini"] == pytest.approx(total, rel=1e-12)
+    assert red["L_b"] * res["l_ini"] == pytest.approx(orbital, rel=1e-12)  # the aggregate is bounded
+    assert res["central"]["L_spin"] * res["l_ini"] == pytest.approx(spin_c, rel=1e-12)
+    assert red["L_aggregate_spins"] * res["l_ini"] == pytest.approx(spin_a, rel=1e-9, abs=1e-15)
+    assert red["L_rest"] == pytest.approx(0.0, abs=1e-12) and red["L_isolated"] == 0.0
+
+
+def test_vector_isolation_calls_the_core_of_a_clump_in_equilibrium_isolated(synthetic):
+    """Why eq. 17 is the scalar sum as printed (docs/analysis.md): at the centre of a symmetric
+    clump the vector pressure force cancels, the scalar sum does not.  With isolation="vector"
+    the clump's centre particle is isolated; with the default it stays in the aggregate."""
     ps, _ = synthetic
-    res = analyze(ps, AnalysisParams(isolation="vector"))
-    assert res["params"]["isolation"] == "vector"
-    assert res["central"]["n"] == 4000
+    g = np.arange(-3, 4) * 0.15
+    lattice = np.stack(np.meshgrid(g, g, g), axis=-1).reshape(-1, 3)
+    lattice = lattice[np.linalg.norm(lattice, axis=1) < 0.5]
+    centre = int(np.flatnonzero(np.all(lattice == 0, axis=1))[0])
+    pos = np.concatenate([ps.positions[:4000], np.array([30.0, 0, 0]) + lattice])  # far: eq. 18 links it
+    n = len(pos)
+    vel = np.zeros((n, 3))
+    f = engine.compute_fields(pos, vel, np.full(n, M0), np.full(n, 0.11), gamma=4.0, K=K4, gravity=False)
+    clump = ParticleSet(positions=pos, velocities=vel, masses=np.full(n, M0), h=f["h"], density=f["density"],
+                        pressure=f["pressure"], sound_speed=f["sound_speed"], origin=np.zeros(n, int))
+    scalar = analyze(clump)
+    vector = analyze(_subset(clump, np.arange(n)), AnalysisParams(isolation="vector"))
+    j = 4000 + centre
+    assert scalar["_label"][j] == 0 and len(scalar["aggregates"]) == 1  # the clump, whole
+    assert vector["_label"][j] == -2  # isolated by eq. 17
+    assert vector["isolated"]["n_eq17"] > scalar["isolated"]["n_eq17"]
 
 
 # --------------------------------------------------------------------------- files
