@@ -53,13 +53,20 @@ class CatalogError(RuntimeError):
 
 
 class Catalog:
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike, readonly: bool = False) -> None:
+        """Opens (and creates, unless ``readonly``) the catalogue at ``path``; ``readonly`` reads
+        one that a running sweep may be writing, and changes nothing."""
         self.path = Path(path)
         try:
-            self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
-            self.db.row_factory = sqlite3.Row
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.executescript(SCHEMA)
+            if readonly:
+                self.db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=30)
+                self.db.row_factory = sqlite3.Row
+                self.db.execute("SELECT id, status FROM runs LIMIT 1")  # a catalogue, not some other database
+            else:
+                self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
+                self.db.row_factory = sqlite3.Row
+                self.db.execute("PRAGMA journal_mode=WAL")
+                self.db.executescript(SCHEMA)
         except sqlite3.DatabaseError as exc:
             raise CatalogError(f"{self.path}: not a usable sweep catalogue ({exc})") from None
 
