@@ -579,3 +579,23 @@ def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(s
     assert status != 0  # the broken pipe is reported, as an error
     saved = json.loads(out.read_text())
     assert saved["n"] == len(ps.masses) and len(saved["aggregates"]) == 3
+
+
+def test_analyze_command_reads_a_snapshot_in_swifts_own_layout(synthetic, tmp_path, write_swift_layout, capsys):
+    """SWIFT's fields only (no SoundSpeeds, no Origin), km / 10²⁴ g / s, SWIFT's cubic-spline h:
+    the impactor by ID range, c from --gamma; the same aggregates as the direct analysis."""
+    from protoimpact.cli import main
+
+    ps, _ = synthetic
+    direct = analyze(ps)
+    path = tmp_path / "swift.hdf5"
+    write_swift_layout(path, ps)
+    out = tmp_path / "a.json"
+    assert main(["analyze", str(path), "--impactor-ids", "4100:4570", "--gamma", "4", "--target-radius", "1",
+                 "--target-mass", "1", "--json", str(out)]) == 0
+    saved = json.loads(out.read_text())
+    assert [(a["n"], a["class"]) for a in saved["aggregates"]] == [(a["n"], a["class"]) for a in direct["aggregates"]]
+    assert saved["central"]["n"] == direct["central"]["n"] and saved["outcome"] == direct["outcome"]
+    assert "central body" in capsys.readouterr().out
+    assert main(["analyze", str(path), "--impactor-ids", "4100:4570"]) == 2  # no SoundSpeeds and no γ
+    assert "give gamma" in capsys.readouterr().err

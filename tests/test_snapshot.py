@@ -254,3 +254,12 @@ def test_failed_write_leaves_no_file(tmp_path):
     with pytest.raises(Exception):
         write_snapshot(tmp_path / "s.hdf5", snap)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_format_document_holds_the_tables_of_the_declarations():
+    from pathlib import Path
+
+    from protoimpact.snapshot.tables import collision_table, fields_table
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "snapshots.md").read_text()
+    assert fields_table() in doc and collision_table() in doc, "run python -m protoimpact.snapshot.tables"
