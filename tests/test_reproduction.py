@@ -161,3 +161,33 @@ def test_catalogues_are_read_without_a_change(tmp_path):
     assert (sweep / "catalog.sqlite").read_bytes() == before
     with pytest.raises(CatalogError, match="not a usable sweep catalogue"):
         Catalog(tmp_path / "none.sqlite", readonly=True)
+
+
+def test_table_2_cases_are_collected_from_their_run_folders(tmp_path):
+    """The runs of Table 2's x at 21,200 particles give their case records (from analysis.json);
+    other x and other particle numbers are left out; a case committed earlier is kept."""
+    import json
+
+    from protoimpact import units
+    from protoimpact.reproduction.collect import collect_cases
+
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "cases.json").write_text(json.dumps({"2.50": {"x": 2.5, "kept": True}}))
+    analysis = {"central": {"n": 20498, "n_t": 19975, "n_i": 523, "mass": 1.0},
+                "aggregates": [{"index": 1, "n": 699, "n_t": 25, "n_i": 674, "a": 6.3, "e": 0.783, "class": "merging"}],
+                "isolated": {"n": 3}, "outcome": "multiple impact", "time": 14.3 * units.T_P,
+                "redistribution": dict(M_m=0.99, M_b=0.0, M_e=0.0, M_iso=0.01, L_m=0.9, L_b=0.0, L_e=0.0)}
+    sweep = tmp_path / "sweep"
+    runs = [(RunConfig(x=x, particles=n), f"x{x}-N{n}", {"outcome": "merging"}) for x, n in
+            ((0.7, 21_200), (0.8, 21_200), (0.7, 2120))]
+    _catalogue(sweep, runs)
+    for _, folder, _ in runs:
+        (sweep / "runs" / folder).mkdir(parents=True)
+        (sweep / "runs" / folder / "analysis.json").write_text(json.dumps(analysis))
+    collect_cases(results, sweep, "cases", time_series=False)
+    cases = json.loads((results / "cases.json").read_text())
+    assert sorted(cases) == ["0.70", "2.50"] and cases["2.50"]["kept"]
+    case = cases["0.70"]
+    assert (case["x"], case["particles"], case["count"], case["n_aggregates"]) == (0.7, 21_200, "2h", 1)
+    assert case["central"] == {"n": 20498, "n_t": 19975, "n_i": 523} and case["time_tP"] == pytest.approx(14.3)

@@ -20,6 +20,7 @@ from .. import units
 from ..analysis import analyze_file
 from ..config import from_dict, load_config
 from ..files import write_text_atomic
+from ..paper import TABLE_2
 from ..run import RunFolder, snapshot_times
 from ..sweep.catalog import Catalog
 
