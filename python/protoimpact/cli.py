@@ -334,10 +334,12 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--impactor-ids", type=_id_range, metavar="START:STOP",
                     help="foreign snapshots: impactor ParticleIDs range START <= id < STOP")
     an.add_argument("--impactor-material", type=int, metavar="ID", help="foreign snapshots: impactor MaterialIDs value")
-    an.add_argument("--gamma", type=float, help="γ for the mass–radius relation (and c when SoundSpeeds is absent)")
-    an.add_argument("--target-radius", type=float, help="R_t in R⊕ (default: from the run or (M_t/M⊕)^(1/4))")
-    an.add_argument("--target-mass", type=float, help="M_t in M⊕ for the mass–radius relation")
-    an.add_argument("--l-ini", type=float, help="L_ini in internal units (default: eq. 22 of the run, or the snapshot's L_z)")
+    an.add_argument("--gamma", type=float, help="γ for the mass–radius relation and c when SoundSpeeds is absent "
+                                                "(default: the snapshot's, else 4)")
+    an.add_argument("--target-radius", type=float, help="R_t in R⊕ (default: the snapshot's, else R(M_t) of the "
+                                                        "mass–radius relation, SPEC §2)")
+    an.add_argument("--target-mass", type=float, help="M_t in M⊕ (default: the snapshot's, else the target-origin mass)")
+    an.add_argument("--l-ini", type=float, help="L_ini in internal units (default: the snapshot's, else its own L_z)")
     an.add_argument("--central-radius", type=float, default=1.1, help="central body sphere in R_t (default 1.1)")
     an.add_argument("--eps-f", type=float, default=0.01, help="ε_f of eq. 17 (default 0.01)")
     an.add_argument("--eps-r", type=float, default=0.24, help="ε_r of eq. 18 (default 0.24)")
