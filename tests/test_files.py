@@ -48,14 +48,21 @@ def test_an_hdf5_write_that_fails_leaves_neither_file_nor_temporary(tmp_path):
         assert f["a"][()].tolist() == [0, 1, 2]
 
 
+def _temporary_of(path: Path, pid: int) -> Path:
+    """What atomic_path gives ``path`` in the process ``pid`` of this host."""
+    ours = atomic_path(path)
+    return ours.with_name(ours.name.replace(f"-{os.getpid()}.tmp", f"-{pid}.tmp"))
+
+
 def test_stale_temporaries_of_dead_writers_are_removed_and_live_ones_kept(tmp_path):
-    dead = tmp_path / f".snapshot_0003.hdf5.{_dead_pid()}.tmp"
+    dead = _temporary_of(tmp_path / "snapshot_0003.hdf5", _dead_pid())
     live = atomic_path(tmp_path / "run.json")  # this process: alive
-    other = tmp_path / ".notes.tmp"  # not ours: no pid
-    for path in (dead, live, other):
+    elsewhere = tmp_path / f".checkpoint.h5.otherhost-{_dead_pid()}.tmp"  # another host's: maybe alive there
+    other = tmp_path / ".notes.tmp"  # not ours: no host and pid
+    for path in (dead, live, elsewhere, other):
         path.write_text("partial")
     assert remove_stale_temporaries(tmp_path) == [dead]
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, elsewhere.name, other.name])
     assert remove_stale_temporaries(tmp_path / "missing") == []
 
 
@@ -67,7 +74,7 @@ def test_resume_removes_what_a_killed_run_left_half_written(tmp_path):
     folder.snapshots.mkdir(parents=True)
     folder.config.write_text(dump_toml(RunConfig(x=1.0, particles=1000)))
     folder.info.write_text(json.dumps({"status": "done"}))  # nothing to run: only the clean-up
-    stale = folder.snapshots / f".snapshot_0001.hdf5.{_dead_pid()}.tmp"
+    stale = _temporary_of(folder.snapshots / "snapshot_0001.hdf5", _dead_pid())
     stale.write_text("partial")
     resume_run(folder.path, quiet=True)
     assert not stale.exists() and os.listdir(folder.snapshots) == []

@@ -1,10 +1,12 @@
 """Atomic writes — text, JSON and HDF5 — and the one JSON encoder of the package.
 
-Every file protoimpact writes goes to a temporary sibling ``.NAME.PID.tmp`` first and is then
-renamed over ``NAME`` (``os.replace``, atomic on POSIX within one folder): an interrupted write
-never leaves a half-written file under a real name.  A process killed mid-write (``kill -9``)
-leaves its temporary file behind; :func:`remove_stale_temporaries` deletes those of processes
-that are gone, and the run and sweep folders call it when they are opened again.
+Every file protoimpact writes goes to a temporary sibling ``.NAME.HOST-PID.tmp`` first and is
+then renamed over ``NAME`` (``os.replace``, atomic on POSIX within one folder): an interrupted
+write never leaves a half-written file under a real name.  A process killed mid-write
+(``kill -9``) leaves its temporary file behind; :func:`remove_stale_temporaries` deletes those
+of processes of this host that are gone (a folder on a shared disk may hold a live writer's of
+another host), and the run folder, the sweep folder and the body cache call it when they are
+opened again.
 
 This module is the bottom layer of the package: it knows files, not planets.
 """
@@ -15,6 +17,7 @@ import contextlib
 import json
 import os
 import re
+import socket
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -24,12 +27,13 @@ import numpy as np
 __all__ = ["atomic_path", "write_text_atomic", "write_json_atomic", "atomic_hdf5", "json_default",
            "remove_stale_temporaries"]
 
-_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)\.tmp$")
+_HOST = re.sub(r"[^A-Za-z0-9_]", "_", socket.gethostname()) or "host"
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<host>\w+)-(?P<pid>\d+)\.tmp$")
 
 
 def atomic_path(path: Path) -> Path:
     """The temporary sibling of ``path`` that this process writes before renaming it to ``path``."""
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    return path.with_name(f".{path.name}.{_HOST}-{os.getpid()}.tmp")
 
 
 @contextlib.contextmanager
@@ -88,15 +92,16 @@ def _process_alive(pid: int) -> bool:
 
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
-    """Deletes the temporary files (``.NAME.PID.tmp``) in ``folder`` whose writing process is no
-    longer running; returns what it deleted.  A live writer's file is left alone."""
+    """Deletes the temporary files (``.NAME.HOST-PID.tmp``) in ``folder`` that processes of this
+    host are no longer writing; returns what it deleted.  A live writer's file is left alone, and
+    so is every other host's."""
     folder = Path(folder)
     removed = []
     if not folder.is_dir():
         return removed
     for path in folder.iterdir():
         match = _TEMPORARY.match(path.name)
-        if match and path.is_file() and not _process_alive(int(match["pid"])):
+        if match and match["host"] == _HOST and path.is_file() and not _process_alive(int(match["pid"])):
             path.unlink(missing_ok=True)
             removed.append(path)
     return removed

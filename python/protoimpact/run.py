@@ -42,8 +42,8 @@ from .bodies import BodyRequest, RelaxSettings, RelaxedBody, get_body
 from .config import ConfigError, RunConfig, dump_toml, load_config
 from .encounter import Encounter, collision_encounter
 from .engine import Simulation, num_threads
-from .polytrope import Polytrope, target_and_impactor
 from .files import atomic_hdf5, remove_stale_temporaries, write_json_atomic, write_text_atomic
+from .polytrope import Polytrope, target_and_impactor
 from .snapshot import (MATERIAL_IMPACTOR, MATERIAL_TARGET, ORIGIN_IMPACTOR, ORIGIN_TARGET, Collision, Snapshot,
                        write_snapshot)
 from .state_file import read_state, state_problem, write_state
