@@ -33,7 +33,8 @@ def load_particles(path: str | Path, *, impactor_ids: tuple[int, int] | None = N
     """Reads a snapshot for the analysis (internal units).
 
     impactor_ids [start, stop) or impactor_material: which particles are the impactor (needed
-    for files without ``Origin``); gamma: the polytropic exponent (SPEC §2); r_t [R⊕], m_t [M⊕]:
+    for files without ``Origin``); gamma: the polytropic exponent (SPEC §2; by default the file's,
+    else 4, and needed to compute c only without ``SoundSpeeds``); r_t [R⊕], m_t [M⊕]:
     the target's model radius and mass, by default the file's or, for other codes' files, the
     target-origin mass with R_t from the mass–radius relation of SPEC §2 (Earth-normalised K);
     l_ini (internal units): by default the file's, else the snapshot's own L_z; kernel_gamma:
@@ -54,8 +55,8 @@ def load_particles(path: str | Path, *, impactor_ids: tuple[int, int] | None = N
         r_t = _given(r_t, collision.target_radius)
         l_ini = _given(l_ini, collision.l_ini)
         viscosity = {"alpha": collision.alpha, "beta": collision.beta, "eta2": collision.eta2}
-    else:
-        m_t = _given(m_t, float(snap["masses"][origin == 0].sum()))  # r_t None: R(M_t) (ParticleSet)
+    else:  # another code's file: r_t None is R(M_t) (ParticleSet), the viscosity the paper's (its default)
+        m_t = _given(m_t, float(snap["masses"][origin == 0].sum()))
         viscosity = None
     context = {"viscosity": viscosity} if viscosity else {}
     return ParticleSet(
