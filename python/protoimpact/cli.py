@@ -45,7 +45,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return 0
     if args.analysis:
         from pathlib import Path
-        from .run import write_json_atomic
+        from .files import write_json_atomic
 
         rows = [bench.measure_analysis(n) for n in args.sizes]
         if args.json:
@@ -87,12 +87,11 @@ def cmd_body(args: argparse.Namespace) -> int:
 
 def cmd_encounter(args: argparse.Namespace) -> int:
     from .encounter import encounter_from_polytropes
-    from .polytrope import Polytrope
+    from .polytrope import target_and_impactor
 
     if not (args.mass_ratio > 0 and args.mass_ratio <= 1):
         raise ValueError(f"--mass-ratio must be in (0, 1], got {args.mass_ratio}")
-    target = Polytrope.from_mass(1.0, gamma=args.gamma)
-    impactor = Polytrope.from_mass(args.mass_ratio, gamma=args.gamma, k=target.k)
+    target, impactor = target_and_impactor(1.0, args.mass_ratio, args.gamma)
     enc = encounter_from_polytropes(target, impactor, x=args.x, v_inf=args.vinf,
                                     d0=None if args.separation is None else args.separation * target.radius)
     _print_summary(enc.summary(), args.json)
@@ -138,7 +137,7 @@ def run_config_from_args(args: argparse.Namespace):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from . import run as runmod
+    from .pipeline import resume_collision, run_collision
 
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     if args.resume:
@@ -148,9 +147,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         out = args.out or f"run-x{config.x:g}-N{config.particles}"
     try:
         if args.resume:
-            folder = runmod.resume_run(out, quiet=args.quiet, log=log)
+            folder = resume_collision(out, quiet=args.quiet, log=log)
         else:
-            folder = runmod.start_run(config, out, quiet=args.quiet, log=log)
+            folder = run_collision(config, out, quiet=args.quiet, log=log)
     except KeyboardInterrupt:
         print(f"interrupted: continue with `protoimpact run --resume {out}`", file=sys.stderr)
         return 130
@@ -352,10 +351,12 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--impactor-ids", type=_id_range, metavar="START:STOP",
                     help="foreign snapshots: impactor ParticleIDs range START <= id < STOP")
     an.add_argument("--impactor-material", type=int, metavar="ID", help="foreign snapshots: impactor MaterialIDs value")
-    an.add_argument("--gamma", type=float, help="γ for the mass–radius relation (and c when SoundSpeeds is absent)")
-    an.add_argument("--target-radius", type=float, help="R_t in R⊕ (default: from the run or (M_t/M⊕)^(1/4))")
-    an.add_argument("--target-mass", type=float, help="M_t in M⊕ for the mass–radius relation")
-    an.add_argument("--l-ini", type=float, help="L_ini in internal units (default: eq. 22 of the run, or the snapshot's L_z)")
+    an.add_argument("--gamma", type=float, help="γ for the mass–radius relation and c when SoundSpeeds is absent "
+                                                "(default: the snapshot's, else 4)")
+    an.add_argument("--target-radius", type=float, help="R_t in R⊕ (default: the snapshot's, else R(M_t) of the "
+                                                        "mass–radius relation, SPEC §2)")
+    an.add_argument("--target-mass", type=float, help="M_t in M⊕ (default: the snapshot's, else the target-origin mass)")
+    an.add_argument("--l-ini", type=float, help="L_ini in internal units (default: the snapshot's, else its own L_z)")
     an.add_argument("--central-radius", type=float, default=1.1, help="central body sphere in R_t (default 1.1)")
     an.add_argument("--eps-f", type=float, default=0.01, help="ε_f of eq. 17 (default 0.01)")
     an.add_argument("--eps-r", type=float, default=0.24, help="ε_r of eq. 18 (default 0.24)")
