@@ -22,7 +22,7 @@ LAYERS = (
     ("pipeline", {"pipeline"}),
     ("sweep", {"sweep"}),
     ("report", {"report", "plots", "reproduction"}),
-    ("cli", {"cli", "bench"}),
+    ("cli", {"cli", "bench", "collision_bench"}),
 )
 #: the analysis reads only the file: nothing of what makes a run, though it sits above it
 READS_ONLY_THE_FILE = {"analysis": {"bodies", "encounter", "config", "run"}}

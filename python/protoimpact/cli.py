@@ -35,7 +35,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     # (`protoimpact bench --json out | head`) or a crash cannot lose what was measured.
     if args.collision:
         from pathlib import Path
-        from .run import write_json_atomic
+        from .files import write_json_atomic
 
         log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
         row = bench.measure_collision(args.x, args.particles, args.t_end, progress=log)

@@ -21,6 +21,8 @@ import numpy as np
 
 #: Engine parameters that the 0.1.0 engine does not know (dropped when running under it).
 NEW_ENGINE_PARAMETERS = ("far_ratio", "far_tolerance")
+#: The phase timers of either engine ("density" timed the EOS in 0.1.0, "eos" does now).
+PHASES = ("tree", "neighbours", "density", "eos", "hydro", "gravity", "integrate")
 T_P = 2.0 * math.pi  # the Keplerian period at the target's surface, internal units (SPEC §1)
 
 
@@ -67,7 +69,7 @@ def run(ic: dict[str, Any], t_end_tp: float, progress=None) -> dict[str, Any]:
     wall = time.perf_counter() - wall0
     p, lz = _momenta(sim)
     timers = sim.timers()
-    phases = {k: v for k, v in timers.items() if isinstance(v, float) and not k.endswith("_per_particle")}
+    phases = {k: timers[k] for k in PHASES if k in timers}
     return {
         "engine_version": getattr(engine._core, "__version__", "?"),
         "N": int(len(ic["masses"])),

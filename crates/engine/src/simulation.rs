@@ -142,7 +142,7 @@ fn gravity_pass(p: &Particles, tree: &Tree, params: &Params, acc: &mut [Vec3], p
         GravityMethod::Tree => gravity::tree::tree_gravity(tree, p, gp.g, gp.theta, part, acc, pot),
         GravityMethod::Direct => {
             gravity::direct::direct(&p.pos, &p.mass, &p.h, gp.g, part, acc, pot);
-            GravityStats { cells_per_particle: 0.0, particles_per_particle: (p.len() - 1) as f64 }
+            GravityStats { cells_per_particle: 0.0, particles_per_particle: (p.len() - 1) as f64, net_force: 0.0 }
         }
     });
     timers.gravity_evaluations += 1;

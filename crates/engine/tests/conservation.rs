@@ -52,6 +52,36 @@ fn momentum_conserved_without_gravity() {
     }
 }
 
+/// Gravity on: the hydro and near-field pair forces are antisymmetric bit for bit, and the
+/// tree's far field has its net force removed (`gravity::tree`), so total momentum changes
+/// only by round-off, over gravity steps of several hydro steps each; the tree's raw net
+/// force, which v0.1.0 integrated, is reported for comparison.
+#[test]
+fn momentum_conserved_with_tree_gravity() {
+    let mut parts = sample::two_spheres(3000, 32.0, 2.0, 14);
+    for i in 0..parts.len() {
+        if parts.tag[i] == 1 {
+            parts.vel[i][0] -= 1.0;
+        }
+    }
+    let mut params = Params::default();
+    params.sph.count = protoimpact_engine::NeighbourCount::Within2H;
+    let mut sim = Simulation::new(parts, params, Box::new(Polytrope::new(0.5, 4.0).unwrap()), 0.0).unwrap();
+    let d0 = sim.diagnostics();
+    let scale: f64 = (0..sim.particles.len()).map(|i| sim.particles.mass[i] * common::norm(&sim.particles.vel[i])).sum();
+    let mut net: f64 = 0.0;
+    for _ in 0..40 {
+        sim.step(f64::INFINITY).unwrap();
+        net = net.max(sim.gravity_stats.net_force);
+    }
+    assert!(sim.steps > sim.far_steps, "the far field was evaluated every hydro step");
+    let d = sim.diagnostics();
+    let dp = (0..3).map(|a| (d.momentum[a] - d0.momentum[a]).abs()).fold(0.0, f64::max) / scale;
+    println!("tree gravity, {} hydro / {} gravity steps: |dP|/sum m|v| = {dp:.2e}; raw net force up to {net:.2e} of sum m|a|", sim.steps, sim.far_steps);
+    assert!(net > 1e-8, "the tree's net force should be an error well above round-off: {net:.2e}");
+    assert!(dp < 1e-13, "momentum drift {dp:.2e}");
+}
+
 /// A near-static n = 1 polytrope: a stretched lattice (common.rs) relaxed by running
 /// it with viscosity and stopping all motion three times (crude damping; the body
 /// builder of the run layer does this properly).

@@ -317,6 +317,7 @@ impl Simulation {
         let g = &self.inner.gravity_stats;
         out.set_item("gravity_cells_per_particle", g.cells_per_particle)?;
         out.set_item("gravity_particles_per_particle", g.particles_per_particle)?;
+        out.set_item("gravity_net_force", g.net_force)?;
         Ok(out)
     }
 

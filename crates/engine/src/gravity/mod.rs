@@ -70,6 +70,8 @@ pub struct GravityStats {
     pub cells_per_particle: f64,
     /// Mean number of direct particle–particle interactions per particle.
     pub particles_per_particle: f64,
+    /// The tree's net force |Σ m a| over Σ m|a|, removed from its result (`tree` module).
+    pub net_force: f64,
 }
 
 #[inline(always)]

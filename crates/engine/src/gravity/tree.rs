@@ -99,10 +99,40 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, part: Part, 
             (s.cx.len() * gn.count as usize, s.px.len() * gn.count as usize)
         })
         .collect();
+    let net = remove_net_force(&p.mass, acc);
     let n = p.len() as f64;
     GravityStats {
         cells_per_particle: counts.iter().map(|c| c.0).sum::<usize>() as f64 / n,
         particles_per_particle: counts.iter().map(|c| c.1).sum::<usize>() as f64 / n,
+        net_force: net,
+    }
+}
+
+/// The multipole forces are not pairwise antisymmetric, so their sum Σ m_j a_j — zero for the
+/// exact force, whose pairs cancel — is the tree's error.  It is removed by the smallest
+/// change to the accelerations (least squares, mass-weighted) that makes it vanish: a uniform
+/// shift by −Σ m a / Σ m.  Total momentum is then conserved to round-off (the hydro and
+/// near-field pair forces are antisymmetric bit for bit); the local errors, and the torque, are
+/// the tree's as before.  Returns |Σ m a| / Σ m|a| before the shift.  Summed in a fixed order.
+fn remove_net_force(mass: &[f64], acc: &mut [Vec3]) -> f64 {
+    let (mut f, mut size, mut m_total) = ([0.0; 3], 0.0, 0.0);
+    for (m, a) in mass.iter().zip(acc.iter()) {
+        for d in 0..3 {
+            f[d] += m * a[d];
+        }
+        size += m * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        m_total += m;
+    }
+    let shift = [f[0] / m_total, f[1] / m_total, f[2] / m_total];
+    acc.par_iter_mut().for_each(|a| {
+        for d in 0..3 {
+            a[d] -= shift[d];
+        }
+    });
+    if size > 0.0 {
+        (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt() / size
+    } else {
+        0.0
     }
 }
 
