@@ -8,6 +8,16 @@ use protoimpact_engine::tree::{morton_order, Tree};
 use protoimpact_engine::{sample, Eos, NeighbourCount, Params, Polytrope};
 use std::time::Instant;
 
+/// With PI_ONLY=<phase>, only that phase is repeated (the others run once), so that the
+/// process's CPU time (`perf stat -e task-clock`, unaffected by other processes on a busy
+/// machine) measures it.
+fn repeats_of(phase: &str, repeats: usize) -> usize {
+    match std::env::var("PI_ONLY") {
+        Ok(only) if only != phase => 1,
+        _ => repeats,
+    }
+}
+
 fn min_time(repeats: usize, mut f: impl FnMut()) -> f64 {
     (0..repeats)
         .map(|_| {
@@ -41,20 +51,20 @@ fn main() {
     let tree = Tree::build(&p, &keys, params.tree.leaf_size, params.tree.group_size);
     let eos = Polytrope::new(0.5, 4.0).unwrap();
     let (mut lists, mut rho, mut ns, mut n2) = (NeighbourLists::default(), vec![0.0; n], vec![0u32; n], vec![0u32; n]);
-    let t_tree = min_time(repeats, || {
+    let t_tree = min_time(repeats_of("tree", repeats), || {
         let (order, keys) = morton_order(&p.pos);
         let mut q = p.clone();
         q.permute(&order);
         std::hint::black_box(Tree::build(&q, &keys, params.tree.leaf_size, params.tree.group_size));
     });
-    let t_nb = min_time(repeats, || neighbours::build(&tree, &p, 2.0, usize::MAX, &mut lists, &mut rho, &mut ns, &mut n2).unwrap());
+    let t_nb = min_time(repeats_of("neighbours", repeats), || neighbours::build(&tree, &p, 2.0, usize::MAX, &mut lists, &mut rho, &mut ns, &mut n2).unwrap());
     let (mut pr, mut c) = (vec![0.0; n], vec![0.0; n]);
     sph::equation_of_state(&eos, &rho, &mut pr, &mut c);
     let inp = ForceInputs { pos: &p.pos, vel: &p.vel, mass: &p.mass, h: &p.h, rho: &rho, pressure: &pr, sound: &c };
     let (mut acc, mut near, mut mu, mut scratch) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![0.0; n], ForceScratch::default());
-    let t_hydro = min_time(repeats, || sph::forces(&inp, &lists, &params.sph, Some(1.0), &mut scratch, &mut acc, &mut near, &mut mu));
+    let t_hydro = min_time(repeats_of("hydro", repeats), || sph::forces(&inp, &lists, &params.sph, Some(1.0), &mut scratch, &mut acc, &mut near, &mut mu));
     let (mut ag, mut pot) = (vec![[0.0; 3]; n], vec![0.0; n]);
-    let t_grav = min_time(repeats, || {
+    let t_grav = min_time(repeats_of("gravity", repeats), || {
         tree_gravity(&tree, &p, 1.0, params.gravity.theta, Part::Far, &mut ag, &mut pot);
     });
     let _ = eos.name();

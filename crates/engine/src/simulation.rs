@@ -550,12 +550,15 @@ impl Simulation {
             return Err(EngineError::Breakdown(format!("time step {big} is below the resolution of t = {start} (f64)")));
         }
         self.far_kick(0.5 * big);
+        // the hydro steps fill `big` exactly (counted down from it, not from target − time,
+        // which rounding can make a hair longer than one hydro step)
+        let mut left = big;
         loop {
-            let remaining = target - self.time;
-            let dt = if remaining < 2.0 * self.dt && remaining > self.dt { 0.5 * remaining } else { self.dt.min(remaining) };
-            let last = dt >= remaining;
+            let dt = if left < 2.0 * self.dt && left > self.dt { 0.5 * left } else { self.dt.min(left) };
+            let last = dt >= left;
             self.hydro_step(dt, last)?;
             self.time = if last { target } else { self.time + dt };
+            left -= dt;
             self.steps += 1;
             let t0 = Instant::now();
             self.dt = self.next_dt()?;
