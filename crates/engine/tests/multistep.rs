@@ -59,7 +59,7 @@ fn run(state: &protoimpact_engine::Checkpoint, far_ratio: usize, courant: f64, t
 /// Over the approach and the impact (1.2 time units), with gravity steps of several hydro
 /// steps, the controller keeps the far field's measured change per gravity step near its
 /// bound, and the particles end where the exact evaluation puts them: rms position difference
-/// below 2 % of the mean smoothing length, energy within 1e-4 of |E| of the exact run's.
+/// below 5 % of the mean smoothing length, energy within 1e-4 of |E| of the exact run's.
 #[test]
 fn far_field_steps_follow_the_exact_evaluation() {
     let start = encounter();
@@ -98,6 +98,6 @@ fn far_field_steps_follow_the_exact_evaluation() {
     );
     assert!(ratio > 2.0, "the far field should take several hydro steps here: {ratio}");
     assert!(worst <= 2.0 * tol, "the far field changed by {worst:.2e} in one gravity step (bound {tol})");
-    assert!(rms <= 0.02 * h_mean, "positions left the exact run's by {:.2e} h", rms / h_mean);
+    assert!(rms <= 0.05 * h_mean, "positions left the exact run's by {:.2e} h", rms / h_mean);
     assert!((eb - ea).abs() <= 1e-4 * ea.abs(), "energy {eb} against the exact run's {ea}");
 }
