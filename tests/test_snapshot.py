@@ -216,16 +216,27 @@ def test_truncated_file_is_an_error(tmp_path):
      "Collision group lacks 'InitialAngularMomentum'"),
 ])
 def test_damaged_snapshots_are_named(tmp_path, damage, problem):
+    """Each damage is found by the checksum of the file; in a file without one (another code's,
+    or protoimpact's before files carried one) by the reader's own checks, which name it."""
+    from protoimpact.files import DIGEST_ATTRIBUTE
+
     path = write_snapshot(tmp_path / "s.hdf5", _snap())
     with h5py.File(path, "a") as f:
         damage(f)
+    with pytest.raises(SnapshotError, match="s.hdf5: its content does not match its checksum"):
+        read_snapshot(path)
+    with h5py.File(path, "a") as f:
+        del f.attrs[DIGEST_ATTRIBUTE]
     with pytest.raises(SnapshotError, match=problem):
         read_snapshot(path)
 
 
 def test_a_dataset_of_the_wrong_length_is_named(tmp_path):
+    from protoimpact.files import DIGEST_ATTRIBUTE
+
     path = write_snapshot(tmp_path / "s.hdf5", _snap())
     with h5py.File(path, "a") as f:
+        del f.attrs[DIGEST_ATTRIBUTE]  # (the checksum would find it first)
         del f["PartType0/Masses"]
         f["PartType0/Masses"] = np.ones(49)
     with pytest.raises(SnapshotError, match=r"PartType0/Masses has shape \(49,\), expected \(50,\)"):

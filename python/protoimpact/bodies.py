@@ -37,7 +37,7 @@ import numpy as np
 
 from . import __version__
 from .engine import Simulation
-from .files import atomic_hdf5, json_default, remove_stale_temporaries
+from .files import atomic_hdf5, checked_dataset, json_default, remove_stale_temporaries, verify_hdf5
 from .state_file import read_state, state_problem, write_state
 from .polytrope import Polytrope
 
@@ -246,6 +246,14 @@ class _Saver:
     def save(self, stage: str, sim: Simulation, extra: dict[str, Any]) -> None:
         if self.path is None:
             return
+        try:
+            self._write(stage, sim, extra)
+        except OSError as exc:  # a full cache disk costs the saved state, not the relaxation
+            if self.progress:
+                self.progress(f"  the relaxation state could not be saved: {exc}")
+        self.last = time.monotonic()
+
+    def _write(self, stage: str, sim: Simulation, extra: dict[str, Any]) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_hdf5(self.path) as f:
             f.attrs["key"] = _key_text(self.request)
@@ -254,10 +262,9 @@ class _Saver:
             write_state(f.create_group("state"), sim.checkpoint())
             for name, value in extra.items():
                 if isinstance(value, np.ndarray):
-                    f[name] = value
+                    checked_dataset(f, name, value)
                 else:
                     f.attrs[name] = value
-        self.last = time.monotonic()
 
 
 def _read_partial(path: Path | None, request: BodyRequest, progress) -> dict[str, Any] | None:
@@ -269,6 +276,9 @@ def _read_partial(path: Path | None, request: BodyRequest, progress) -> dict[str
 
     try:
         with h5py.File(path, "r") as f:
+            damage = verify_hdf5(f)
+            if damage:
+                raise ValueError(damage)
             if f.attrs["key"] != _key_text(request):
                 raise ValueError("it belongs to another body request")
             saved = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
@@ -415,15 +425,17 @@ def _write_body(path: Path, request: BodyRequest, body: RelaxedBody) -> None:
         f.attrs["key"] = _key_text(request)
         f.attrs["report"] = json.dumps(body.report, default=json_default)
         f.attrs["particle_mass"] = body.particle_mass
-        f["positions"] = body.positions
-        f["h"] = body.h
-        f["density"] = body.density
+        for name in ("positions", "h", "density"):
+            checked_dataset(f, name, getattr(body, name))
 
 
 def _read_body(path: Path, request: BodyRequest) -> RelaxedBody:
     import h5py
 
     with h5py.File(path, "r") as f:
+        damage = verify_hdf5(f)
+        if damage:
+            raise ValueError(damage)
         if json.loads(f.attrs["key"]) != json.loads(_key_text(request)):
             raise ValueError("cache key mismatch")
         body = RelaxedBody(positions=f["positions"][()], h=f["h"][()], density=f["density"][()],
@@ -454,7 +466,12 @@ def get_body(request: BodyRequest, *, cache: bool = True, progress: Callable[[st
     partial = path.with_name(f".body-{request.digest()}.partial.h5") if cache else None
     body = relax(request, progress, partial=partial)
     if cache:
-        _write_body(path, request, body)
+        try:
+            _write_body(path, request, body)
+        except OSError as exc:  # the body is relaxed: a cache that cannot keep it costs the next run time
+            if progress:
+                progress(f"the relaxed body could not be stored in the cache: {exc}")
+            return body
         body.report["cache"] = str(path)
         partial.unlink(missing_ok=True)
     return body

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .files import checked_dataset
+
 __all__ = ["STATE_ARRAYS", "STATE_SCALARS", "write_state", "read_state", "state_problem"]
 
 STATE_ARRAYS = ("positions", "velocities", "masses", "h", "tags", "acc_hydro", "acc_near", "acc_far", "n_sph", "order")
@@ -17,13 +19,13 @@ STATE_SCALARS = {"time": float, "dt": float, "dt_far": float, "steps": int, "far
 def write_state(group, state: dict[str, Any]) -> None:
     """Writes :meth:`Simulation.checkpoint` output into an (empty) h5py group."""
     for key in STATE_ARRAYS:
-        group[key] = state[key]
+        checked_dataset(group, key, state[key])
     for key in STATE_SCALARS:
         group.attrs[key] = state[key]
 
 
 def read_state(group) -> dict[str, Any]:
-    """The state written by :func:`write_state` (KeyError if a part is missing).
+    """The state written by :func:`write_state` (KeyError naming ``state/…`` if a part is missing).
 
     A state of protoimpact 0.1.0, whose engine evaluated all of gravity every step, is read
     as one whose far field is the whole of its gravity (near field 0, in the caller's order,
@@ -36,6 +38,9 @@ def read_state(group) -> dict[str, Any]:
                      time=float(group.attrs["time"]), dt=float(group.attrs["dt"]), dt_far=float(group.attrs["dt"]),
                      steps=int(group.attrs["steps"]), far_steps=0, converted_from="0.1.0")
         return state
+    missing = [key for key in STATE_ARRAYS if key not in group] + [key for key in STATE_SCALARS if key not in group.attrs]
+    if missing:
+        raise KeyError(f"no {', '.join('state/' + key for key in missing)}")
     state = {key: group[key][()] for key in STATE_ARRAYS}
     state.update({key: kind(group.attrs[key]) for key, kind in STATE_SCALARS.items()})
     return state

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..files import verify_hdf5
 from .collision import GROUP as COLLISION_GROUP
 from .collision import Collision
 from .data import Snapshot, SnapshotError
@@ -53,6 +54,9 @@ def read_snapshot(path: str | os.PathLike, require: tuple[str, ...] = REQUIRED,
     except OSError as exc:
         raise SnapshotError(f"{path}: not a readable HDF5 file ({exc})") from None
     with f:
+        damage = verify_hdf5(f)
+        if damage:
+            raise SnapshotError(f"{path}: {damage}")
         for group in ("PartType0", "Header"):
             if group not in f:
                 raise SnapshotError(f"{path}: no {group} group (not a particle snapshot)")

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, units
-from ..files import atomic_hdf5
+from ..files import atomic_hdf5, checked_dataset
 from .collision import GROUP as COLLISION_GROUP
 from .data import Snapshot, SnapshotError
 from .fields import FIELD, FIELDS
@@ -88,7 +88,7 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot, *, system: UnitSyste
                 values = values * (KERNEL_GAMMA / gamma_k)  # × 1.0, exactly, in our convention
             if any(field.dims.exponents()):
                 values = values / system.to_internal(field.dims)
-            dataset = part.create_dataset(field.dataset, data=values.astype(field.dtype, copy=False))
+            dataset = checked_dataset(part, field.dataset, values.astype(field.dtype, copy=False))
             dataset.attrs.update(swift_dataset_attributes(field.dims, system, field.description))
     return path
 
