@@ -21,11 +21,22 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 from .polytrope import validate_gamma
 
-__all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError"]
+__all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError", "MAX_PARTICLES", "MAX_SNAPSHOTS",
+           "MAX_SEPARATION"]
 
 
 #: More snapshots than this is a mistake (the paper writes 15; 10,000 of 2,120 particles are 2 GB).
 MAX_SNAPSHOTS = 10_000
+
+
+#: More particles than this is a mistake, refused before anything is allocated (ten million take
+#: about 5 GB of engine state and hours per t_P; the paper's largest run has 212,000).
+MAX_PARTICLES = 10_000_000
+
+
+#: The farthest start [R_t]: an Earth-mass target's Hill radius is 240 R_t at 1 AU, 1,200 at 5 AU;
+#: beyond it the two-body orbit of SPEC §3 no longer describes the encounter (the paper starts at 5).
+MAX_SEPARATION = 10_000.0
 
 
 #: Keys that 0.1.0 configurations do not have (see RunConfig.digest).
@@ -97,6 +108,9 @@ class RunConfig:
 
         for name in ("x", "separation", "target_mass", "t_end", "snapshot_every", "n_sph", "eta2", "relax_time", "damping_time", "check_time", "checkpoint_every"):
             positive(name)
+        if self.separation > MAX_SEPARATION:
+            raise ConfigError(f"separation = {self.separation:g} R_t is beyond the {MAX_SEPARATION:g} R_t where the "
+                              "two-body encounter (SPEC §3) ends: the Sun's tide rules there")
         if self.t_end / self.snapshot_every > MAX_SNAPSHOTS:  # each one a full HDF5 file
             raise ConfigError(f"snapshot_every = {self.snapshot_every:g} t_P gives {self.t_end / self.snapshot_every:.3g} "
                               f"snapshots up to t_end = {self.t_end:g}: at most {MAX_SNAPSHOTS} are allowed")
@@ -127,6 +141,10 @@ class RunConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"{name} must be an integer, got {value!r}")
+            if not -2**63 <= value < 2**63:  # (every key is an HDF5 attribute of every snapshot)
+                raise ConfigError(f"{name} must fit in 64 bits, got {value}")
+        if not 2 <= self.particles <= MAX_PARTICLES:
+            raise ConfigError(f"particles must be in 2 … {MAX_PARTICLES:,}, got {self.particles:,}")
         if self.seed < 0:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
         if self.history_every < 1:
@@ -136,10 +154,22 @@ class RunConfig:
         n_t, n_i = self.particle_split()
         if n_i < self.n_sph:
             enough = self.minimum_particles()
-            advice = (f"use at least {enough} particles" if enough is not None else
-                      f"no particle number does at M_i/M_t = {self.mass_ratio:g}")
+            advice = (f"use at least {enough} particles" if enough is not None and enough <= MAX_PARTICLES else
+                      f"no particle number up to {MAX_PARTICLES:,} does at M_i/M_t = {self.mass_ratio:g}")
             raise ConfigError(f"particles = {self.particles} gives the impactor {n_i} particles, fewer than "
                               f"N_SPH = {self.n_sph:g}: {advice}")
+
+        try:  # the bodies (SPEC §2) and their orbit (SPEC §3) must exist: checked here, before any work
+            self.encounter()
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+
+    def encounter(self):
+        """The point-mass orbit of the run's bodies (SPEC §3; :func:`protoimpact.encounter.collision_encounter`)."""
+        from .encounter import collision_encounter
+
+        return collision_encounter(self.target_mass, self.mass_ratio, self.gamma, x=self.x, vinf=self.vinf,
+                                   separation=self.separation)
 
     def particle_split(self, n: int | None = None) -> tuple[int, int]:
         """(N_t, N_i) with N_t = round(N M_t / (M_t + M_i)) (SPEC §2), for N = particles or n."""

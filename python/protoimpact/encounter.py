@@ -274,22 +274,30 @@ def make_encounter(
     v_esc = mutual_escape_speed(m_target, m_impactor, r_target, r_impactor, g)
     v_abs = float(v_inf) * v_esc
 
-    # conic elements (SPEC §3): e − 1 = r_min v_∞²/μ, p = r_min (1 + e), h = sqrt(μ p)
-    ecc_minus_one = r_min * v_abs**2 / mu
-    e = 1.0 + ecc_minus_one
-    a = math.inf if v_abs == 0.0 else -mu / v_abs**2
-    p = r_min * (1.0 + e)
-    h = math.sqrt(mu * p)
+    try:
+        # conic elements (SPEC §3): e − 1 = r_min v_∞²/μ, p = r_min (1 + e), h = sqrt(μ p)
+        ecc_minus_one = r_min * v_abs**2 / mu
+        e = 1.0 + ecc_minus_one
+        a = math.inf if v_abs == 0.0 else -mu / v_abs**2
+        p = r_min * (1.0 + e)
+        h = math.sqrt(mu * p)
 
-    # incoming branch at radius d0, perifocal frame with pericentre along +x, h along +z
-    f0 = _true_anomaly_incoming(d0, p, e)
-    rel_pos = d0 * np.array([math.cos(f0), math.sin(f0), 0.0])
-    rel_vel = math.sqrt(mu / p) * np.array([-math.sin(f0), e + math.cos(f0), 0.0])
+        # incoming branch at radius d0, perifocal frame with pericentre along +x, h along +z
+        f0 = _true_anomaly_incoming(d0, p, e)
+        rel_pos = d0 * np.array([math.cos(f0), math.sin(f0), 0.0])
+        rel_vel = math.sqrt(mu / p) * np.array([-math.sin(f0), e + math.cos(f0), 0.0])
 
-    if v_abs == 0.0:
-        t_peri = _parabolic_time_to_pericentre(f0, p, mu)
-    else:
-        t_peri = _hyperbolic_time_to_pericentre(d0, r_min, ecc_minus_one, mu)
+        if v_abs == 0.0:
+            t_peri = _parabolic_time_to_pericentre(f0, p, mu)
+        else:
+            t_peri = _hyperbolic_time_to_pericentre(d0, r_min, ecc_minus_one, mu)
+        finite = all(math.isfinite(v) for v in (e, p, h, f0, t_peri, v_abs**2 + 2.0 * mu / contact)) and \
+            bool(np.isfinite(rel_pos).all() and np.isfinite(rel_vel).all())
+    except (OverflowError, ZeroDivisionError):
+        finite = False
+    if not finite:  # (v_inf = 1e300 v_esc, or a start 1e300 R_t away: no orbit a float can hold)
+        raise ValueError(f"the encounter with x = {x:g}, v_inf = {float(v_inf):g} v_esc and initial separation "
+                         f"d0 = {d0:g} is beyond the range of a float")
 
     # centre of mass at rest at the origin
     w_t, w_i = -m_impactor / m_tot, m_target / m_tot

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .state_file import STATE_ARRAYS, STATE_SCALARS
 
 BreakdownError = _core.BreakdownError
 
@@ -64,6 +65,35 @@ def _vec1(name: str, a: Any, n: int, dtype: Any = np.float64) -> np.ndarray:
     return arr
 
 
+def _integers(name: str, a: Any, n: int, dtype: Any) -> np.ndarray:
+    """``a`` as an array of ``dtype`` (shape (n,)); ValueError for values that are not whole
+    numbers or do not fit it (numpy would truncate 0.7 to 0 and wrap 2**40 without a word)."""
+    arr = np.asarray(a)
+    if arr.ndim == 0:
+        arr = np.full(n, arr)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    if arr.dtype.kind not in "iub":
+        if arr.dtype.kind != "f" or not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+            bad = arr[~(np.isfinite(arr) & (arr == np.round(arr)))][:3] if arr.dtype.kind == "f" else arr[:3]
+            raise ValueError(f"{name} must be whole numbers, got {arr.dtype} values such as {bad.tolist()}")
+    info = np.iinfo(dtype)
+    if arr.size and (arr.min() < info.min or arr.max() > info.max):
+        raise ValueError(f"{name} must be in {info.min} … {info.max} ({np.dtype(dtype).name}), "
+                         f"got {arr.min()} … {arr.max()}")
+    return np.ascontiguousarray(arr, dtype=dtype)
+
+
+def _count(name: str, value: Any, low: int) -> int:
+    """A whole number ≥ ``low`` (a step count, a callback interval)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if not (isinstance(value, (float, np.floating)) and float(value).is_integer()):
+            raise ValueError(f"{name} must be a whole number, got {value!r}")
+    if int(value) < low:
+        raise ValueError(f"{name} must be >= {low}, got {value!r}")
+    return int(value)
+
+
 def _inputs(positions, velocities, masses, h, tags=None):
     pos = _vec3("positions", positions)
     n = pos.shape[0]
@@ -72,7 +102,7 @@ def _inputs(positions, velocities, masses, h, tags=None):
         raise ValueError(f"velocities has {vel.shape[0]} rows, positions has {n}")
     m = _vec1("masses", masses, n)
     hh = _vec1("h", h, n)
-    t = None if tags is None else _vec1("tags", tags, n, np.int32)
+    t = None if tags is None else _integers("tags", tags, n, np.int32)
     return pos, vel, m, hh, t
 
 
@@ -93,21 +123,25 @@ class Simulation:
 
     @classmethod
     def restore(cls, state: dict[str, Any], *, gamma: float, K: float, **params: Any) -> "Simulation":
-        """Continues from :meth:`checkpoint` output bit for bit."""
+        """Continues from :meth:`checkpoint` output bit for bit; ValueError naming what is
+        missing from ``state`` or wrong in it."""
         self = cls.__new__(cls)
         self.gamma, self.K, self.params = float(gamma), float(K), dict(params)
         st = dict(state)
+        missing = [key for key in (*STATE_ARRAYS, *STATE_SCALARS) if key not in st]
+        if missing:
+            raise ValueError(f"the state to restore lacks {', '.join(missing)} (a checkpoint() has "
+                             f"{', '.join((*STATE_ARRAYS, *STATE_SCALARS))})")
         n = len(np.asarray(st["masses"]))
         for key in ("positions", "velocities", "acc_hydro", "acc_near", "acc_far"):
             st[key] = _vec3(key, st[key])
         for key in ("masses", "h"):
             st[key] = _vec1(key, st[key], n)
-        st["tags"] = _vec1("tags", st["tags"], n, np.int32)
-        st["n_sph"] = _vec1("n_sph", st["n_sph"], n, np.uint32)
-        st["order"] = _vec1("order", st["order"], n, np.uint32)
-        for key in ("time", "dt", "dt_far"):
-            st[key] = float(st[key])
-        st["steps"], st["far_steps"] = int(st["steps"]), int(st["far_steps"])
+        st["tags"] = _integers("tags", st["tags"], n, np.int32)
+        st["n_sph"] = _integers("n_sph", st["n_sph"], n, np.uint32)
+        st["order"] = _integers("order", st["order"], n, np.uint32)
+        for key, kind in STATE_SCALARS.items():
+            st[key] = float(st[key]) if kind is float else _count(key, st[key], 0)
         self._sim = _core.Simulation.restore(st, gamma=self.gamma, k=self.K, params=self.params)
         return self
 
@@ -124,11 +158,11 @@ class Simulation:
         Returns True when ``t_end`` was reached.
         """
         cb = None if callback is None else (lambda _core_sim: callback(self))
-        return self._sim.advance_to(float(t_end), cb, int(every))
+        return self._sim.advance_to(float(t_end), cb, _count("every", every, 1))
 
     def step(self, n: int = 1) -> None:
-        """Takes ``n`` gravity steps (each of one or more adaptive hydro steps)."""
-        self._sim.step(int(n))
+        """Takes ``n`` (≥ 0) gravity steps (each of one or more adaptive hydro steps)."""
+        self._sim.step(_count("n", n, 0))
 
     @property
     def time(self) -> float:

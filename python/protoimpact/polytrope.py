@@ -19,6 +19,7 @@ first zero ξ₁ of θ.  Then
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -39,12 +40,21 @@ __all__ = [
     "radius_for_mass",
     "mass_radius_exponent",
     "Polytrope",
+    "MASS_RANGE",
+    "RADIUS_RANGE",
 ]
 
 GAMMA_MIN = 6.0 / 5.0
 """Lower bound (exclusive) on γ: n = 1/(γ−1) < 5 so that the polytrope has a finite radius."""
 GAMMA_CRITICAL = 4.0 / 3.0
 """γ = 4/3 (n = 3): the mass is fixed by K alone and no mass–radius relation exists."""
+MASS_RANGE = (1e-12, 1e6)
+"""Body masses [M⊕] the code models: from a body of about 10 km to three solar masses.  Beyond
+them the input is a mistake (a mass of 1e300 M⊕ makes a body of radius 1e75 R⊕), not a planet."""
+RADIUS_RANGE = (1e-6, 1e6)
+"""Body radii [R⊕] the code models: from about 6 m to about 40 AU (a K of 1e300 gives 1e37 R⊕)."""
+_LOG_FLOAT_MAX = math.log(sys.float_info.max)  # 709.8: e^x beyond it overflows a float
+_LOG_FLOAT_MIN = math.log(sys.float_info.min)  # −708.4: e^x below it loses precision, then becomes 0
 
 
 # --------------------------------------------------------------------------------------------
@@ -268,10 +278,21 @@ def polytropic_k(gamma: float, mass: float = 1.0, radius: float = 1.0, g: float 
     """
     gamma = validate_gamma(gamma)
     _check_positive(mass=mass, radius=radius, g=g)
-    mean_density = mass / (4.0 / 3.0 * math.pi * radius**3)
-    central_pressure = b_coefficient(gamma) * g * mass**2 / radius**4
-    central_density = a_coefficient(gamma) * mean_density
-    return central_pressure / central_density**gamma
+    a, b = a_coefficient(gamma), b_coefficient(gamma)
+    log_pc = math.log(b * g) + 2.0 * math.log(mass) - 4.0 * math.log(radius)
+    log_rhoc = math.log(a * 3.0 / (4.0 * math.pi)) + math.log(mass) - 3.0 * math.log(radius)
+    log_k = log_pc - gamma * log_rhoc
+    _check_float_range(log_k, f"gamma = {gamma:g} gives the polytropic constant K = P_c/ρ_c^γ (eq. 16) of a body "
+                              f"of {mass:g} M⊕ and {radius:g} R⊕")
+    try:  # (the direct form, where it is exact to the last bit: the K every run has used)
+        mean_density = mass / (4.0 / 3.0 * math.pi * radius**3)
+        central_pressure = b * g * mass**2 / radius**4
+        rho_gamma = (a * mean_density) ** gamma
+        if rho_gamma >= sys.float_info.min and math.isfinite(central_pressure):
+            return central_pressure / rho_gamma
+    except OverflowError:
+        pass
+    return math.exp(log_k)
 
 
 def mass_radius_exponent(gamma: float) -> float:
@@ -301,6 +322,7 @@ def radius_for_mass(mass: float, gamma: float, k: float, g: float = 1.0) -> floa
     log_r = (
         math.log(k) + gamma * math.log(3.0 * a / (4.0 * math.pi)) + (gamma - 2.0) * math.log(mass) - math.log(b * g)
     ) / (3.0 * gamma - 4.0)
+    _check_float_range(log_r, f"a polytrope of {mass:g} M⊕ with gamma = {gamma:g} and K = {k:g} has a radius")
     return math.exp(log_r)
 
 
@@ -326,9 +348,25 @@ class Polytrope:
     def __post_init__(self) -> None:
         object.__setattr__(self, "gamma", validate_gamma(self.gamma))
         _check_positive(mass=self.mass, k=self.k, g=self.g)
+        if not MASS_RANGE[0] <= self.mass <= MASS_RANGE[1]:
+            raise ValueError(f"mass = {self.mass:g} M⊕ is outside the masses this code models, "
+                             f"{MASS_RANGE[0]:g} … {MASS_RANGE[1]:g} M⊕ (a 10-km body to three solar masses)")
         object.__setattr__(self, "mass", float(self.mass))
         object.__setattr__(self, "k", float(self.k))
         object.__setattr__(self, "g", float(self.g))
+        # a body whose radius, density or pressure a float cannot hold is refused here, by name,
+        # not met later as an overflow (a mass of 1e300 M⊕ has a central pressure of 1e450)
+        radius = self.radius
+        if not RADIUS_RANGE[0] <= radius <= RADIUS_RANGE[1]:
+            raise ValueError(f"a polytrope of {self.mass:g} M⊕ with gamma = {self.gamma:g} and K = {self.k:g} has a "
+                             f"radius of {radius:g} R⊕, outside the radii this code models, {RADIUS_RANGE[0]:g} … "
+                             f"{RADIUS_RANGE[1]:g} R⊕")
+        log_r = math.log(radius)
+        log_rho = math.log(3.0 * self.a / (4.0 * math.pi)) + math.log(self.mass) - 3.0 * log_r
+        log_p = math.log(self.b * self.g) + 2.0 * math.log(self.mass) - 4.0 * log_r
+        what = f"a polytrope of {self.mass:g} M⊕ with gamma = {self.gamma:g} and K = {self.k:g} has a"
+        _check_float_range(log_rho, f"{what} central density")
+        _check_float_range(log_p, f"{what} central pressure")
 
     @classmethod
     def from_mass(cls, mass: float, gamma: float = 4.0, k: float | None = None, g: float = 1.0) -> "Polytrope":
@@ -375,8 +413,15 @@ class Polytrope:
 
     @property
     def central_pressure(self) -> float:
-        """P_c = K ρ_c^γ = b G M²/R⁴ [G M⊕²/R⊕⁴]."""
-        return self.k * self.central_density**self.gamma
+        """P_c = K ρ_c^γ = b G M²/R⁴ [G M⊕²/R⊕⁴] (the second form where ρ_c^γ leaves the range of
+        a float, at large γ)."""
+        try:
+            rho_gamma = self.central_density**self.gamma
+            if sys.float_info.min <= rho_gamma and math.isfinite(self.k * rho_gamma):
+                return self.k * rho_gamma
+        except OverflowError:
+            pass
+        return self.b * self.g * self.mass**2 / self.radius**4
 
     @property
     def scale_length(self) -> float:
@@ -431,6 +476,13 @@ def _as_nonnegative(x: ArrayLike, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
         raise ValueError(f"{name} must be finite and non-negative")
     return arr
+
+
+def _check_float_range(log_value: float, what: str) -> None:
+    """ValueError unless e^log_value is a normal float: ``what`` (a phrase ending in the quantity)
+    "… is e^x, beyond the range of a float"."""
+    if not _LOG_FLOAT_MIN < log_value < _LOG_FLOAT_MAX:
+        raise ValueError(f"{what} of e^{log_value:.4g}, beyond the range of a float")
 
 
 def _check_positive(**values: float) -> None:

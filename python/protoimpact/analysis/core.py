@@ -100,7 +100,7 @@ class ParticleSet:
         self._check_context()
 
     def _check_context(self) -> None:
-        from ..polytrope import validate_gamma
+        from ..polytrope import Polytrope, polytropic_k, validate_gamma
 
         def check_positive(name: str) -> None:
             value = getattr(self, name)
@@ -116,6 +116,11 @@ class ParticleSet:
             self.r_t = mass_radius(self.m_t, self.gamma)
         check_positive("r_t")
         check_positive("g")
+        try:  # a target that a polytrope of SPEC §2 can be (γ = 1e300 or M_t = 1e300 M⊕ cannot)
+            Polytrope(mass=self.m_t, gamma=self.gamma, k=polytropic_k(self.gamma, self.m_t, self.r_t, self.g),
+                      g=self.g)
+        except ValueError as exc:
+            raise AnalysisError(f"{self.source}: the target: {exc}") from None
         if self.l_ini is not None and not math.isfinite(self.l_ini):
             raise AnalysisError(f"{self.source}: l_ini must be finite (0: no angular momentum to share), got {self.l_ini!r}")
 
