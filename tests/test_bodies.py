@@ -192,3 +192,50 @@ def test_crashed_relaxation_goes_on_from_its_last_periodic_save(tmp_path, monkey
     resumed = bodies.relax(req, partial=partial)
     np.testing.assert_array_equal(resumed.positions, plain.positions)
     np.testing.assert_array_equal(resumed.density, plain.density)
+
+
+def test_a_cached_body_changed_after_it_was_written_is_relaxed_again_not_trusted(tmp_path, monkeypatch):
+    """Positions rewritten through HDF5 (which recomputes its own Fletcher-32 checksums) are found
+    by the file's content digest; so are changed positions in a partial relaxation."""
+    import h5py
+
+    monkeypatch.setenv("PROTOIMPACT_CACHE", str(tmp_path))
+    req = BodyRequest(n=100, polytrope=Polytrope.from_mass(0.06, k=TARGET.k),
+                      relax=RelaxSettings(relax_time=1.0, check_time=0.5))
+    body = get_body(req)
+    path = tmp_path / f"body-{req.digest()}.h5"
+    with h5py.File(path, "a") as f:
+        f["positions"][0] = [9.0, 9.0, 9.0]
+    messages = []
+    again = get_body(req, progress=messages.append)
+    assert any("ignoring unreadable cached body" in m and "checksum" in m for m in messages), messages
+    np.testing.assert_array_equal(again.positions, body.positions)
+
+    partial = tmp_path / "partial.h5"
+    with monkeypatch.context() as m:
+        _interrupt_after(m, calls=3)
+        with pytest.raises(KeyboardInterrupt):
+            bodies.relax(req, partial=partial)
+    with h5py.File(partial, "a") as f:
+        f["state/positions"][0] = [9.0, 9.0, 9.0]
+    messages = []
+    resumed = bodies.relax(req, progress=messages.append, partial=partial)
+    assert any("ignoring the unusable partial relaxation" in m and "checksum" in m for m in messages), messages
+    np.testing.assert_array_equal(resumed.positions, body.positions)  # relaxed from the start again
+
+
+def test_a_full_cache_disk_costs_the_cache_entry_not_the_body(tmp_path, monkeypatch):
+    from protoimpact.files import DiskFull
+
+    monkeypatch.setenv("PROTOIMPACT_CACHE", str(tmp_path))
+
+    def full(path, *args):
+        raise DiskFull(path)
+
+    monkeypatch.setattr(bodies, "_write_body", full)
+    req = BodyRequest(n=100, polytrope=Polytrope.from_mass(0.06, k=TARGET.k),
+                      relax=RelaxSettings(relax_time=1.0, check_time=0.5))
+    messages = []
+    body = get_body(req, progress=messages.append)
+    assert body.n == 100 and "cache" not in body.report
+    assert any("could not be stored in the cache" in m and "no space left on device" in m for m in messages)

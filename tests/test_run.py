@@ -72,7 +72,7 @@ def test_snapshot_times_end_exactly_at_t_end():
     (["--x", "1", "--vinf", "-1"], "vinf"),
     (["--x", "1", "--separation", "1.2"], "inside contact"),
     (["--x", "1", "--particles", "300"], "fewer than N_SPH"),
-    (["--x", "1", "--particles", "300", "--mass-ratio", "1e-17"], "no particle number does"),
+    (["--x", "1", "--particles", "300", "--mass-ratio", "1e-17"], "no particle number up to"),
     (["--x", "1", "--snapshot-every", "1e-9"], "at most 10000 are allowed"),
     ([], "give --x"),
     (["--config", "{toml}"], "give --x"),  # a file without x: x is not its default 1
@@ -298,7 +298,7 @@ def test_ctrl_c_or_sigterm_writes_a_checkpoint_and_resume_finishes_identically(l
     _wait_for(RunFolder(out).snapshot(3), proc)
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + signum, err  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
     assert f"protoimpact run --resume {out}" in err
     folder = RunFolder(out)
     info = folder.read_info()

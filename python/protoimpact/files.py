@@ -59,12 +59,20 @@ class WriteError(OSError):
     def __str__(self) -> str:
         return f"cannot write {self.path}: {self.reason}"
 
+    def __reduce__(self):  # (a sweep's worker sends it to the coordinator)
+        return type(self), (self.path, self.reason, self.errno)
+
 
 class DiskFull(WriteError):
     """The disk (or the quota) holding the file is full."""
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike, *_: Any) -> None:
         super().__init__(path, "no space left on device", errno.ENOSPC)
+
+    @staticmethod
+    def raised_by(exc: BaseException) -> bool:
+        """Whether ``exc`` says that a disk is full (an OSError of errno ENOSPC or EDQUOT, this class)."""
+        return isinstance(exc, OSError) and exc.errno in _FULL
 
 
 def atomic_path(path: Path) -> Path:
@@ -199,7 +207,7 @@ def verify_hdf5(f) -> str | None:
     try:
         actual = content_digest(f)
     except OSError as exc:  # HDF5's own checksum or a truncated dataset
-        return f"a dataset cannot be read ({' '.join(str(exc).split())})"
+        return f"a dataset fails its Fletcher-32 checksum or cannot be read ({' '.join(str(exc).split())})"
     stored = stored.decode() if isinstance(stored, bytes) else str(stored)
     if actual != stored:
         return "its content does not match its checksum (the file was changed or damaged after it was written)"

@@ -41,17 +41,18 @@ import numpy as np
 from . import __version__, units
 from .bodies import BodyRequest, RelaxSettings, RelaxedBody, get_body
 from .config import ConfigError, RunConfig, dump_toml, load_config
-from .encounter import Encounter, collision_encounter
+from .encounter import Encounter
 from .engine import Simulation, num_threads
-from .files import atomic_hdf5, remove_stale_temporaries, write_json_atomic, write_text_atomic
+from .files import (DiskFull, atomic_hdf5, checked_dataset, remove_stale_temporaries, verify_hdf5, write_json_atomic,
+                    write_text_atomic)
 from .polytrope import Polytrope, target_and_impactor
 from .snapshot import (MATERIAL_IMPACTOR, MATERIAL_TARGET, ORIGIN_IMPACTOR, ORIGIN_TARGET, Collision, Snapshot,
                        write_snapshot)
 from .state_file import read_state, state_problem, write_state
 from .stopping import stop_requested
 
-__all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "snapshot_times",
-           "build_initial_conditions", "describe_collision", "run_lock", "HISTORY_COLUMNS"]
+__all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "RunFailed", "snapshot_times",
+           "build_initial_conditions", "describe_collision", "run_lock", "record_lost_run", "HISTORY_COLUMNS"]
 
 HISTORY_COLUMNS = ("step", "time", "time_tP", "dt", "e_kin", "e_int", "e_grav", "e_tot",
                    "px", "py", "pz", "lx", "ly", "lz")
@@ -59,6 +60,20 @@ HISTORY_COLUMNS = ("step", "time", "time_tP", "dt", "e_kin", "e_int", "e_grav", 
 
 class RunError(RuntimeError):
     """A run that cannot start or continue (the message says why and what to do)."""
+
+
+class RunFailed(RunError):
+    """A run that started and failed (a full disk, a numerical breakdown): run.json says
+    ``failed`` with the reason, and the run can be resumed from its last checkpoint."""
+
+    exit_status = 1  # of the command (protoimpact.cli): a failure, not a refused input
+
+    def __init__(self, message: str, disk_full: bool = False) -> None:
+        super().__init__(message, disk_full)
+        self.disk_full = disk_full  # a sweep stops handing out runs to a full disk
+
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 def _now() -> str:
@@ -104,16 +119,10 @@ def body_requests(config: RunConfig) -> tuple[BodyRequest, BodyRequest]:
             BodyRequest(n=n_i, polytrope=impactor, engine=engine, relax=relax, seed=config.seed + 1))
 
 
-def make_run_encounter(config: RunConfig) -> Encounter:
-    """The point-mass orbit of the run (SPEC §3); ValueError for an inadmissible one."""
-    return collision_encounter(config.target_mass, config.mass_ratio, config.gamma, x=config.x, vinf=config.vinf,
-                               separation=config.separation)
-
-
 def build_initial_conditions(config: RunConfig, progress: Callable[[str], None] | None = None) -> InitialConditions:
     """Relaxed target and impactor placed on the encounter orbit (SPEC §2–3)."""
     req_t, req_i = body_requests(config)
-    encounter = make_run_encounter(config)
+    encounter = config.encounter()
     body_t: RelaxedBody = get_body(req_t, progress=progress)
     body_i: RelaxedBody = get_body(req_i, progress=progress)
     # Equal particle masses m₀ = (M_t + M_i)/N (SPEC §2) make the bodies' particle masses N_t m₀ and
@@ -184,6 +193,8 @@ def prepare_run_folder(path: str | os.PathLike) -> RunFolder:
         probe.write_text("")
         probe.unlink()
     except OSError as exc:
+        if DiskFull.raised_by(exc):
+            raise DiskFull(p) from None
         raise RunError(f"output folder {p} is not writable ({exc.strerror or exc})") from None
     return folder
 
@@ -196,7 +207,7 @@ def write_checkpoint(folder: RunFolder, sim: Simulation, *, next_snapshot: int, 
     state = sim.checkpoint()
     with atomic_hdf5(folder.checkpoint) as f:
         write_state(f.create_group("state"), state)
-        f["history"] = np.array(history, dtype=float).reshape(-1, len(HISTORY_COLUMNS))
+        checked_dataset(f, "history", np.array(history, dtype=float).reshape(-1, len(HISTORY_COLUMNS)))
         f.attrs["history_columns"] = ",".join(HISTORY_COLUMNS)
         f.attrs["next_snapshot"] = next_snapshot
         f.attrs["wall_time_s"] = wall_time
@@ -206,12 +217,17 @@ def write_checkpoint(folder: RunFolder, sim: Simulation, *, next_snapshot: int, 
 
 
 def read_checkpoint(folder: RunFolder, config: RunConfig) -> dict[str, Any]:
-    """The checkpoint's contents; RunError naming the file and problem if corrupt or foreign."""
+    """The checkpoint's contents; RunError naming the file and problem if corrupt (its checksum
+    included) or foreign."""
     import h5py
 
     path = folder.checkpoint
+    refuse = "refusing to resume from it (delete it to run again from the start)"
     try:
         with h5py.File(path, "r") as f:
+            damage = verify_hdf5(f)
+            if damage:
+                raise RunError(f"corrupt checkpoint {path}: {damage}; {refuse}")
             state = read_state(f["state"])
             out = {
                 "state": state,
@@ -222,7 +238,7 @@ def read_checkpoint(folder: RunFolder, config: RunConfig) -> dict[str, Any]:
                 "threads": int(f.attrs["threads"]),
             }
     except (OSError, KeyError, ValueError) as exc:
-        raise RunError(f"corrupt checkpoint {path}: {exc}") from None
+        raise RunError(f"corrupt checkpoint {path}: {' '.join(str(exc).split())}; {refuse}") from None
     if out["config_digest"] != config.digest():
         raise RunError(f"checkpoint {path} was written for a different configuration than {folder.config}")
     problem = state_problem(state, config.particles)
@@ -316,10 +332,28 @@ def run_lock(folder: RunFolder, wait: bool):
         handle.close()
 
 
+def record_lost_run(path: str | os.PathLike, reason: str) -> bool:
+    """For a coordinator whose worker died with a run (killed, out of memory): when no process
+    works in the run folder and its run.json still says 'running' — nobody marked it, so its
+    process is gone — marks it 'failed' with ``reason``.  Returns whether it did."""
+    folder = RunFolder(path)
+    if not folder.info.is_file():
+        return False
+    try:
+        with run_lock(folder, wait=False):
+            info = folder.read_info()
+            if info.get("status") != "running":
+                return False
+            info.update(status="failed", error=reason)
+            write_json_atomic(folder.info, info)
+            return True
+    except (RunError, OSError):  # in use (a process still stops it), or unwritable: leave it
+        return False
+
+
 def start_run(config: RunConfig, out: str | os.PathLike, *, quiet: bool = False,
               log: Callable[[str], None] | None = None) -> RunFolder:
     """Runs ``config`` from the start into the new folder ``out`` (which must be empty)."""
-    make_run_encounter(config)  # refuse an impossible orbit before touching the disk
     folder = prepare_run_folder(out)
     with run_lock(folder, wait=False):
         return _start_locked(folder, config, quiet, log)
@@ -330,14 +364,34 @@ def _start_locked(folder: RunFolder, config: RunConfig, quiet: bool, log) -> Run
     folder.snapshots.mkdir(exist_ok=True)
     info = _new_info(config)
     write_json_atomic(folder.info, info)
-    ic = build_initial_conditions(config, progress=log)
-    info["bodies"] = ic.bodies
-    info["encounter"] = ic.encounter.summary()
-    info["n_target"], info["n_impactor"] = config.particle_split()
-    write_json_atomic(folder.info, info)
-    sim = Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, gamma=config.gamma, K=ic.target.k,
-                     **config.engine_params())
+    with _failure_recorded(folder, info):
+        ic = build_initial_conditions(config, progress=log)
+        info["bodies"] = ic.bodies
+        info["encounter"] = ic.encounter.summary()
+        info["n_target"], info["n_impactor"] = config.particle_split()
+        write_json_atomic(folder.info, info)
+        sim = Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, gamma=config.gamma,
+                         K=ic.target.k, **config.engine_params())
     return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
+
+
+@contextlib.contextmanager
+def _failure_recorded(folder: RunFolder, info: dict[str, Any]):
+    """Before the run loop (relaxing the bodies, building the simulation): a failure or an
+    interrupt is recorded in run.json, which never stays 'running' for a run nobody runs."""
+    def stopped(status: str, exc: BaseException | None = None) -> None:
+        info["status"] = status
+        if exc is not None:
+            info["error"] = f"{type(exc).__name__}: {exc}"
+        write_json_atomic(folder.info, info)
+
+    try:
+        yield
+    except KeyboardInterrupt:
+        stopped("interrupted")
+        raise
+    except Exception as exc:
+        _record_failure(folder, stopped, exc)
 
 
 def resume_run(out: str | os.PathLike, *, quiet: bool = False, log: Callable[[str], None] | None = None,
@@ -368,10 +422,11 @@ def _resume_locked(folder: RunFolder, quiet: bool, log) -> RunFolder:
     if not folder.checkpoint.exists():
         if log:
             log(f"{folder.path}: no checkpoint yet, starting from the beginning")
-        ic = build_initial_conditions(config, progress=log)
-        info.update(bodies=ic.bodies, encounter=ic.encounter.summary())
-        sim = Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, gamma=config.gamma,
-                         K=ic.target.k, **config.engine_params())
+        with _failure_recorded(folder, info):
+            ic = build_initial_conditions(config, progress=log)
+            info.update(bodies=ic.bodies, encounter=ic.encounter.summary())
+            sim = Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, gamma=config.gamma,
+                             K=ic.target.k, **config.engine_params())
         return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
     ck = read_checkpoint(folder, config)
     if ck["threads"] != num_threads() and log:
@@ -424,7 +479,11 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         nonlocal index, at_snapshot
         if history[-1][0] != sim.steps:  # the snapshot's step gets a history row
             history.append(_history_row(sim))
-        write_snapshot(folder.snapshot(index), _snapshot_of(sim, config, collision, index, folder.path.name))
+        path = folder.snapshot(index)
+        write_snapshot(path, _snapshot_of(sim, config, collision, index, folder.path.name))
+        # read back at once: a file the disk did not keep is found while its state is in memory,
+        # and before the checkpoint that would skip it on resume
+        _check_snapshot(path)
         index += 1
         at_snapshot = False
 
@@ -441,37 +500,65 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         progress.update(s)
         return True
 
+    def stopped(status: str, exc: BaseException | None = None) -> None:
+        progress.close()
+        info.update(status=status, wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
+        if exc is not None:
+            info["error"] = f"{type(exc).__name__}: {exc}"
+        write_json_atomic(folder.info, info)
+
     try:
-        if not history:
-            history.append(_history_row(sim))
-        sim.reset_timers()
-        while index < len(times):
-            sim.advance_to(times[index] * units.T_P, on_step, every=1)
-            at_snapshot = True
-            write_reached_snapshot()
+        try:
+            if not history:
+                history.append(_history_row(sim))
+            sim.reset_timers()
+            while index < len(times):
+                sim.advance_to(times[index] * units.T_P, on_step, every=1)
+                at_snapshot = True
+                write_reached_snapshot()
+                save_checkpoint(index)
+                progress.update(sim, force=True)
+            for k in range(len(times)):  # every snapshot, also those of earlier sessions, before "done"
+                _check_snapshot(folder.snapshot(k))
+        except KeyboardInterrupt:
+            # the signal may land after a step and before its callback recorded the step's history row,
+            # or after reaching a snapshot time and before the snapshot was written: finish those first
+            # (a restored run has no ρ, P until its next step, so it could not write that snapshot)
+            record_history(sim)
+            if at_snapshot:
+                write_reached_snapshot()
             save_checkpoint(index)
-            progress.update(sim, force=True)
-    except KeyboardInterrupt:
-        # the signal may land after a step and before its callback recorded the step's history row,
-        # or after reaching a snapshot time and before the snapshot was written: finish those first
-        # (a restored run has no ρ, P until its next step, so it could not write that snapshot)
-        record_history(sim)
-        if at_snapshot:
-            write_reached_snapshot()
-        save_checkpoint(index)
-        info.update(status="interrupted", wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
-        write_json_atomic(folder.info, info)
-        progress.close()
-        raise
+            stopped("interrupted")
+            raise
     except Exception as exc:
-        info.update(status="failed", error=f"{type(exc).__name__}: {exc}", wall_time_s=wall(), steps=sim.steps,
-                    time_tP=sim.time / units.T_P)
-        write_json_atomic(folder.info, info)
-        progress.close()
-        raise
+        _record_failure(folder, stopped, exc)
     progress.close()
     timers = sim.timers()
     info.update(status="done", finished=_now(), wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P,
                 phase_seconds_this_session=timers, snapshots=len(times))
+    info.pop("error", None)
     write_json_atomic(folder.info, info)
     return folder
+
+
+def _check_snapshot(path: Path) -> None:
+    """RunError unless the snapshot at ``path`` reads back whole (its checksum included)."""
+    from .snapshot import SnapshotError, read_snapshot
+
+    try:
+        read_snapshot(path)
+    except SnapshotError as exc:
+        raise RunError(f"snapshot unreadable after it was written: {exc}") from None
+
+
+def _record_failure(folder: RunFolder, stopped: Callable[..., None], exc: Exception) -> None:
+    """Marks the run failed in run.json (``stopped``) and raises :class:`RunFailed` with one line
+    that says what failed and how to go on; the last checkpoint and the snapshots before it stay."""
+    reason = " ".join(str(exc).split()) or type(exc).__name__
+    try:
+        stopped("failed", exc)
+    except OSError as record:  # (the disk that failed the run may not take run.json either)
+        reason += f"; run.json could not record the failure ({record})"
+    raise RunFailed(f"{reason} — the run in {folder.path} stopped (status 'failed'); continue it from its last "
+                    f"checkpoint with `protoimpact run --resume {folder.path}`",
+                    disk_full=DiskFull.raised_by(exc)) from exc
