@@ -544,14 +544,20 @@ def test_no_central_body_and_nan_are_errors(synthetic):
 
 
 def _result(largest, aggregates=(), M_m=0.0, M_e=0.0):
-    return {"largest": largest, "aggregates": list(aggregates), "impactor_mass": 1.0,
+    return {"largest": largest, "aggregates": list(aggregates), "impactor_mass": 1.0, "central": {"radius": 1.0},
             "redistribution": {"M_m": M_m, "M_b": 0.0, "M_e": M_e, "M_iso": 0.0}}
+
+
+def _aggregate(cls, m, moving_away=True, e=0.5, distance=10.0):
+    """What the outcome rules read of an aggregate (the first, the largest), radius 0.5."""
+    return {"index": 1, "class": cls, "mass": m, "mass_impactor": m, "moving_away": moving_away, "e": e,
+            "distance": distance, "radius": 0.5}
 
 
 def test_outcome_rules_in_order():
     from protoimpact.analysis import outcome_state
 
-    agg = lambda cls, m: {"class": cls, "mass": m, "mass_impactor": m}  # noqa: E731
+    agg = _aggregate
     assert outcome_state(_result(agg("escaping", 0.95), [agg("escaping", 0.95)], M_e=0.95)) == "passing"
     assert outcome_state(_result(agg("bounded", 0.8), [agg("bounded", 0.8)])) == "trapping"
     assert outcome_state(_result(agg("escaping", 0.7), [agg("escaping", 0.7)], M_m=0.3, M_e=0.7)) == "disruption escaping"
@@ -562,6 +568,36 @@ def test_outcome_rules_in_order():
     assert outcome_state(_result(agg("bounded", 0.02), [agg("bounded", 0.02)], M_m=0.9)) == "merging"
     assert outcome_state(_result(None, M_m=1.0)) == "merging"
     assert outcome_state(_result(None, M_m=0.3)) == "undetermined"
+
+
+@pytest.mark.parametrize("cls, mass, moving_away, e, distance, state", [
+    # the whole impactor on its first approach, on the encounter's parabola or hyperbola, out of contact
+    ("merging", 1.0, False, 1.0003, 5.0, "not yet collided"),
+    ("escaping", 0.95, False, 1.4, 3.0, "not yet collided"),
+    # what the rule leaves to the others: the same aggregate receding (it has passed) …
+    ("escaping", 1.0, True, 1.0003, 5.0, "passing"),
+    # … falling back on an ellipse after a passage that trapped it (the paper's x = 1.75: e = 0.946) …
+    ("bounded", 1.0, False, 0.946, 50.0, "trapping"),
+    # … touching the central body (1.0 + 0.5 apart) …
+    ("merging", 1.0, False, 1.0, 1.4, "multiple impact"),
+    # … or only part of the impactor
+    ("merging", 0.8, False, 1.0, 5.0, "multiple impact"),
+])
+def test_a_snapshot_before_the_collision_is_not_yet_collided(cls, mass, moving_away, e, distance, state):
+    from protoimpact.analysis import outcome_state
+
+    big = _aggregate(cls, mass, moving_away, e, distance)
+    assert outcome_state(_result(big, [big], M_m=1.0 - mass)) == state
+
+
+def test_the_approach_eccentricity_is_a_rule_parameter():
+    from protoimpact.analysis import OutcomeRules, outcome_state
+
+    big = _aggregate("bounded", 1.0, moving_away=False, e=0.97, distance=20.0)
+    assert outcome_state(_result(big, [big])) == "trapping"
+    assert outcome_state(_result(big, [big]), OutcomeRules(approach_e=0.95)) == "not yet collided"
+    with pytest.raises(ValueError, match="approach_e"):
+        OutcomeRules(approach_e=1.5)
 
 
 def test_analyze_command_writes_its_json_even_when_the_table_cannot_be_printed(synthetic, tmp_path,

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
-from .analysis.outcome import phase_spans
+from .analysis.outcome import NOT_COLLIDED, phase_spans
 from .crosssection import cross_section_factors, effective_radius_factor
 from .paper import IV_V_BRACKET
 from .paper import TABLE_3 as PAPER_TABLE_3
@@ -37,6 +37,9 @@ def _groups(rows) -> dict[tuple, list]:
 
 
 def _boundaries(members) -> list[dict[str, Any]]:
+    """Phase boundaries between x neighbours of different outcome (runs that ended before their
+    collision are no neighbours: they say nothing of a phase)."""
+    members = [r for r in members if r["outcome"] != NOT_COLLIDED]
     out = []
     for a, b in zip(members, members[1:]):
         if a["outcome"] != b["outcome"]:
@@ -91,14 +94,18 @@ def build_report(sweep_dir: str | Path) -> dict[str, Path]:
                             figdir / f"{name}-{tag}")
             figures.append((f"{name} (M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g})", paths[0]))
         table3 = {}
-        if len(members) >= 1:
-            f_m = cross_section_factors(x, series["M_m"])
-            f_mb = cross_section_factors(x, [a + b for a, b in zip(series["M_m"], series["M_b"])])
+        # Table 3 integrates outcomes: a run that ended before its collision has none
+        met = [k for k, state in enumerate(states) if state != NOT_COLLIDED]
+        if met:
+            x_met = [x[k] for k in met]
+            f_m = cross_section_factors(x_met, [series["M_m"][k] for k in met])
+            f_mb = cross_section_factors(x_met, [series["M_m"][k] + series["M_b"][k] for k in met])
             table3 = {"M_m": {"f1": f_m[0], "f2": f_m[1], "sqrt_f1": effective_radius_factor(f_m[0])},
                       "M_m+M_b": {"f1": f_mb[0], "f2": f_mb[1], "sqrt_f1": effective_radius_factor(f_mb[0])}}
         results["groups"].append({"mass_ratio": q, "vinf": v, "gamma": g, "n_runs": len(members),
                                   "phases": [list(s) for s in phase_spans(x, states)],
-                                  "boundaries": _boundaries(members), "table3": table3})
+                                  "boundaries": _boundaries(members), "table3": table3,
+                                  "not_collided": [r["x"] for r in members if r["outcome"] == NOT_COLLIDED]})
     # beyond the paper: maps over (x, mass ratio | v_∞ | γ) when the sweep varies them
     for axis, label in (("mass_ratio", "$M_i/M_t$"), ("vinf", r"$v_\infty/v_{esc}$"), ("gamma", r"$\gamma$")):
         if len({r[axis] for r in done}) > 1:
@@ -143,6 +150,10 @@ def _html(meta: dict[str, str], rows, results: dict[str, Any], figures) -> str:
         if grp["boundaries"]:
             parts.append(_table(("boundary x", "± (half gap)", "from", "to"),
                                 [(b["x"], b["uncertainty"], b["from"], b["to"]) for b in grp["boundaries"]]))
+        if grp["not_collided"]:
+            parts.append(f"<p><b>{len(grp['not_collided'])} run(s) ended before the collision</b> (outcome "
+                         f"'{NOT_COLLIDED}', at x = {', '.join(f'{v:g}' for v in grp['not_collided'])}): their "
+                         "t_end is too short; they count in no phase boundary and not in Table 3.</p>")
         paper_case = (grp["mass_ratio"], grp["vinf"], grp["gamma"]) == (0.06, 0.0, 4.0)
         if paper_case:
             parts.append("<p>Paper (Sec. 3.3): boundaries at x = " + ", ".join(f"{b:g}" for b in sf.PAPER_BOUNDARIES)

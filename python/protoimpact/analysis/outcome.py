@@ -3,6 +3,12 @@
 The paper names the states by what happens (Sec. 3.3, Fig. 8) but gives no rule.  Ours, applied in
 this order to the final snapshot, with every threshold a parameter (fractions of M_i):
 
+0. **not yet collided** — the largest aggregate holds ≥ ``intact`` (0.9) of M_i, is out of contact
+   with the central body (farther than R_c + R_a), moves towards it, and is on an orbit with
+   e ≥ ``approach_e`` (0.99): the impactor, whole, is still on its first approach, on the
+   encounter's parabola (e = 1) or hyperbola (e > 1).  An impactor trapped by an earlier passage
+   has lost orbital energy (e = 0.946 for the paper's trapped aggregate at x = 1.75) and falls back
+   on an ellipse.  Not a phase: the snapshot is from before the collision (a t_end too short).
 1. **passing** — the largest aggregate escapes and holds ≥ ``intact`` (0.9) of M_i: the impactor
    passed by essentially whole (phase V).
 2. **trapping** — the largest aggregate is bounded and holds ≥ ``major`` (0.5) of M_i (phase IV).
@@ -27,26 +33,32 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["OutcomeRules", "outcome_state", "STATES", "PHASE_OF_STATE", "phase_spans"]
+__all__ = ["OutcomeRules", "outcome_state", "STATES", "PHASE_OF_STATE", "NOT_COLLIDED", "phase_spans"]
 
-STATES = ("merging", "multiple impact", "disruption escaping", "trapping", "passing", "undetermined")
+#: the state of a snapshot taken before the collision (rule 0): it says nothing about a phase
+NOT_COLLIDED = "not yet collided"
+STATES = ("merging", "multiple impact", "disruption escaping", "trapping", "passing", "undetermined", NOT_COLLIDED)
 
 #: outcome state → the paper's phase (Fig. 8; SPEC §7: I merging, II multiple impact, III
-#: disruption escaping, IV trapping, V passing)
+#: disruption escaping, IV trapping, V passing); "–": no phase, the run ended before the collision
 PHASE_OF_STATE = {"merging": "I", "multiple impact": "II", "disruption escaping": "III", "trapping": "IV",
-                  "passing": "V", "undetermined": "?"}
+                  "passing": "V", "undetermined": "?", NOT_COLLIDED: "–"}
 
 
 @dataclass(frozen=True)
 class OutcomeRules:
+    """Thresholds of the outcome rules (module docstring): fractions of M_i, and the smallest
+    eccentricity of an impactor still on its first approach (dimensionless)."""
+
     intact: float = 0.9
     major: float = 0.5
     reimpact: float = 0.1
+    approach_e: float = 0.99
 
     def __post_init__(self) -> None:
-        for name in ("intact", "major", "reimpact"):
+        for name in ("intact", "major", "reimpact", "approach_e"):
             value = getattr(self, name)
-            if not 0 < value <= 1:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1:
                 raise ValueError(f"outcome rule {name} must be in (0, 1], got {value!r}")
 
 
@@ -57,6 +69,10 @@ def outcome_state(result: dict[str, Any], rules: OutcomeRules = OutcomeRules()) 
     m_i = result["impactor_mass"]
     merging_aggregates = sum(a["mass_impactor"] for a in result["aggregates"] if a["class"] == "merging")
     if largest is not None:
+        whole = result["aggregates"][largest["index"] - 1]
+        if (largest["mass"] >= rules.intact and not whole["moving_away"] and whole["e"] >= rules.approach_e
+                and whole["distance"] > result["central"]["radius"] + whole["radius"]):
+            return NOT_COLLIDED
         if largest["class"] == "escaping" and largest["mass"] >= rules.intact:
             return "passing"
         if largest["class"] == "bounded" and largest["mass"] >= rules.major:

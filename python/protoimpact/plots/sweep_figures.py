@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.outcome import phase_spans
+from ..analysis.outcome import NOT_COLLIDED, STATES, phase_spans
 from ..paper import PHASE_BOUNDARIES as PAPER_BOUNDARIES  # (SPEC §7, Fig. 8)
 
 __all__ = ["figure_mass", "figure_angular_momentum", "figure_largest", "save", "PAPER_BOUNDARIES"]
@@ -98,7 +98,8 @@ def save(fig, stem: Path) -> list[Path]:
 
 
 STATE_MARKERS = {"merging": "o", "multiple impact": "D", "disruption escaping": "^", "trapping": "s",
-                 "passing": "v", "undetermined": "x"}
+                 "passing": "v", "undetermined": "x", NOT_COLLIDED: "."}
+assert set(STATE_MARKERS) == set(STATES), "every outcome state needs a marker"
 
 
 def figure_map(rows, axis: str, label: str):
@@ -113,11 +114,14 @@ def figure_map(rows, axis: str, label: str):
         for state, marker in STATE_MARKERS.items():
             sel = np.array([s == state for s in states])
             if sel.any():
-                sc = ax.scatter(x[sel], y[sel], c=values[sel], vmin=0, vmax=1, cmap="viridis", marker=marker,
-                                s=40, edgecolors="k", linewidths=0.3, label=state)
+                ax.scatter(x[sel], y[sel], c=values[sel], vmin=0, vmax=1, cmap="viridis", marker=marker,
+                           s=40, edgecolors="k", linewidths=0.3, label=state)
         ax.set_ylabel(label)
         ax.set_title(f"${key[0]}_{key[2]}/M_i$", fontsize=9)
     axes[0].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel(r"$r_{\min}/(R_t + R_i)$")
-    fig.colorbar(sc, ax=list(axes), shrink=0.6, label="fraction of $M_i$")
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    fig.colorbar(ScalarMappable(Normalize(0, 1), "viridis"), ax=list(axes), shrink=0.6, label="fraction of $M_i$")
     return fig
