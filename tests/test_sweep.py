@@ -397,7 +397,7 @@ def test_sigterm_to_the_sweep_checkpoints_its_runs_and_the_sweep_resumes(tmp_pat
         time.sleep(0.1)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 143, err  # 128 + SIGTERM, the shell's convention
     rows = _catalogue(out)
     assert all(r["status"] in ("running", "pending") for r in rows)  # none failed: resumed next time
     started = [r for r in rows if (out / "runs" / r["folder"]).exists()]
@@ -429,6 +429,7 @@ def test_unreachable_scheduler_is_a_clear_error_before_any_body_is_relaxed(tmp_p
     with pytest.raises(CatalogError, match="cannot reach the Dask scheduler"):
         run_sweep(spec(x=(0.05,)), tmp_path / "s", scheduler="tcp://127.0.0.1:9", progress=False)
     assert relaxed == []  # (a 212,000-particle body takes hours)
+    assert not (tmp_path / "s").exists()  # refused before anything was created
 
 
 def test_report_files_are_valid(local_sweep):
@@ -463,7 +464,7 @@ def test_cli_sweep_bad_input(tmp_path, capsys):
     assert "unknown key" in capsys.readouterr().err
     for text, problem in [('x = "0.5:0.1:0.1"', "bad.toml: x: inverted range"),
                           ('x = ["a"]', "bad.toml: x: values must be numbers"),
-                          ('x = [0.5]\nrefine_tolerance = "0.02"', "refine_tolerance must be > 0"),
+                          ('x = [0.5]\nrefine_tolerance = "0.02"', "refine_tolerance must be >= 1e-9"),
                           ('x = [0.5]\nrefine_depth = true', "refine_depth must be an integer")]:
         bad.write_text(text + "\n")
         assert main(["sweep", "--quiet", "--out", str(tmp_path / "s"), "--config", str(bad)]) == 2

@@ -3,29 +3,81 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 
 from . import __version__
 
 
 def _sizes(text: str) -> list[int]:
+    from .config import MAX_PARTICLES
+
     try:
         sizes = [int(s.replace("_", "")) for s in text.split(",") if s.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"sizes must be comma-separated integers, got {text!r}") from None
-    if not sizes or any(n < 2 for n in sizes):
-        raise argparse.ArgumentTypeError(f"every size must be >= 2, got {text!r}")
+    if not sizes or any(not 2 <= n <= MAX_PARTICLES for n in sizes):
+        raise argparse.ArgumentTypeError(f"every size must be in 2 … {MAX_PARTICLES:,}, got {text!r}")
     return sizes
 
 
-def _positive_int(text: str) -> int:
+def _positive_float(text: str) -> float:
+    """A finite number > 0 (lengths, extents)."""
     try:
-        value = int(text)
+        value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return value
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+#: counts given on the command line beyond these are typos: steps, samples, frames per second;
+#: processes and threads (each one a process or an OS thread started at once)
+MAX_COUNT = 1_000_000
+MAX_PROCESSES = 1024
+
+
+def _count(limit: int):
+    """An argparse type: a whole number in 1 … limit."""
+    def count(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+        if value > limit:
+            raise argparse.ArgumentTypeError(f"must be at most {limit:,}, got {value}")
+        return value
+
+    return count
+
+
+_positive_int = _count(MAX_COUNT)
+_process_count = _count(MAX_PROCESSES)
+
+
+def _output_file(text: str) -> str:
+    """An output file whose folder exists and is writable: checked before any work is done."""
+    from .files import check_writable_file
+
+    try:
+        check_writable_file(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -86,11 +138,15 @@ def cmd_body(args: argparse.Namespace) -> int:
 
 
 def cmd_encounter(args: argparse.Namespace) -> int:
+    from .config import MAX_SEPARATION
     from .encounter import encounter_from_polytropes
     from .polytrope import target_and_impactor
 
     if not (args.mass_ratio > 0 and args.mass_ratio <= 1):
         raise ValueError(f"--mass-ratio must be in (0, 1], got {args.mass_ratio}")
+    if args.separation is not None and not args.separation <= MAX_SEPARATION:  # (as a run: config.py)
+        raise ValueError(f"--separation must be at most {MAX_SEPARATION:g} R_t, where the two-body encounter "
+                         f"ends, got {args.separation:g}")
     target, impactor = target_and_impactor(1.0, args.mass_ratio, args.gamma)
     enc = encounter_from_polytropes(target, impactor, x=args.x, v_inf=args.vinf,
                                     d0=None if args.separation is None else args.separation * target.radius)
@@ -151,9 +207,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         else:
             folder = run_collision(config, out, quiet=args.quiet, log=log)
     except KeyboardInterrupt:
+        from .stopping import interrupt_exit_code
+
         print(f"interrupted: continue with `protoimpact run --resume {out}`", file=sys.stderr)
-        return 130
+        return interrupt_exit_code()
     info = folder.read_info()
+    if info.get("analysis_error"):  # the run is complete; its analysis is not (a damaged final snapshot)
+        print(f"protoimpact: error: {folder.path}: the run is done but its analysis failed: "
+              f"{_one_line(info['analysis_error'])}", file=sys.stderr)
+        return 1
     if not args.quiet:
         print(f"{folder.path}: {info.get('status')} at t = {info.get('time_tP', 0):.3f} t_P, "
               f"{info.get('steps', 0)} steps, {info.get('wall_time_s', 0):.1f} s", file=sys.stderr)
@@ -241,10 +303,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     spec = sweep_spec_from_args(args)
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     folder = run_sweep(spec, args.out, workers=args.workers, threads=args.threads, scheduler=args.scheduler,
-                       log=log, progress=not args.quiet, adopt=args.adopt)
+                       log=log, progress=not args.quiet, adopt=args.adopt, worker_timeout=args.worker_timeout)
     paths = build_report(folder.path)
     if not args.quiet:
         print(f"report: {paths['report']}", file=sys.stderr)
+    counts = folder.counts()
+    failed, total = counts.get("failed", 0), sum(counts.values())
+    if failed:
+        print(f"protoimpact: error: {failed} of {total} run(s) of the sweep in {folder.path} failed (their errors: "
+              f"catalog.sqlite and summary.csv); run the sweep again to retry them", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -291,8 +359,16 @@ def cmd_movie(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, its errors on one line (the usage is one ``--help`` away); the subcommands' parsers
+    are of this class too."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {_one_line(message)} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="protoimpact",
         description="Collisions between protoplanets: SPH + self-gravity, aggregate analysis "
                     "(Nouda, Emori & Nakazawa 2009).",
@@ -308,17 +384,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "(N_SPH=32 within 2h, the runs' default), both (paper and 2h) or all")
     b.add_argument("--steps", type=_positive_int, default=20, help="steps timed per configuration (default 20)")
     b.add_argument("--sample", type=_positive_int, default=1000, help="particles checked against direct gravity")
-    b.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    b.add_argument("--json", metavar="FILE", type=_output_file, help="also write the results as JSON")
     b.add_argument("--quiet", action="store_true", help="no progress messages")
     b.add_argument("--analysis", action="store_true",
                    help="time the aggregate analysis of a debris-like state instead of engine steps")
     b.add_argument("--collision", action="store_true",
                    help="time one whole collision (--x, --particles, --t-end) from relaxed bodies: wall time, "
                         "steps, phases, momentum drift")
-    b.add_argument("--x", type=float, default=0.7, help="with --collision: r_min/(R_t + R_i) (default 0.7)")
-    b.add_argument("--particles", type=_positive_int, default=21_200,
+    b.add_argument("--x", type=_positive_float, default=0.7, help="with --collision: r_min/(R_t + R_i) (default 0.7)")
+    b.add_argument("--particles", type=int, default=21_200,
                    help="with --collision: particle number (default 21200)")
-    b.add_argument("--t-end", type=float, default=14.3, help="with --collision: end time in t_P (default 14.3)")
+    b.add_argument("--t-end", type=_positive_float, default=14.3,
+                   help="with --collision: end time in t_P (default 14.3)")
     b.set_defaults(func=cmd_bench)
 
     body = sub.add_parser("body", help="polytrope of a given mass: radius, K, central density and pressure, a(γ), b(γ)")
@@ -347,7 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
     an = sub.add_parser("analyze", help="central body, isolated particles, aggregates, their orbits and classes, "
                                         "redistribution and outcome of a snapshot (protoimpact or SWIFT)")
     an.add_argument("snapshot", help="HDF5 snapshot")
-    an.add_argument("--json", metavar="FILE", help="also write the full result as JSON")
+    an.add_argument("--json", metavar="FILE", type=_output_file, help="also write the full result as JSON")
     an.add_argument("--impactor-ids", type=_id_range, metavar="START:STOP",
                     help="foreign snapshots: impactor ParticleIDs range START <= id < STOP")
     an.add_argument("--impactor-material", type=int, metavar="ID", help="foreign snapshots: impactor MaterialIDs value")
@@ -382,9 +459,13 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--refine-depth", type=int, default=None, help="bisection levels at phase boundaries (default 0)")
     sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
     sw.add_argument("--out", metavar="DIR", required=True, help="sweep folder (created, or resumed if it is this sweep's)")
-    sw.add_argument("--workers", type=_positive_int, default=None, help="local processes (default: cores / threads)")
-    sw.add_argument("--threads", type=_positive_int, default=None, help="engine threads per run (default: 1 below 10,000 particles, else all cores)")
+    sw.add_argument("--workers", type=_process_count, default=None, help="local processes (default: cores / threads)")
+    sw.add_argument("--threads", type=_process_count, default=None,
+                    help="engine threads per run (default: 1 below 10,000 particles, else all cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--worker-timeout", metavar="SECONDS", type=_positive_float, default=None,
+                    help="with --scheduler: stop the sweep when the cluster has had no workers this long "
+                         "(default 600; the runs left stay queued for the next sweep)")
     sw.add_argument("--adopt", metavar="CSV", action="append", default=[],
                     help="another sweep's summary.csv: its finished runs of this sweep (same run options) count as "
                          "done here, not run again (repeatable)")
@@ -399,38 +480,56 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plot", help="x–y projection of a snapshot by origin, and its aggregate map")
     pl.add_argument("snapshot")
-    pl.add_argument("--out", help="PNG file (default: next to the snapshot)")
-    pl.add_argument("--extent", type=float, default=None, help="half width of the projection in R⊕ (default: all)")
-    pl.add_argument("--map-extent", type=float, default=20.0, help="half width of the aggregate map in R⊕")
+    pl.add_argument("--out", type=_output_file, help="PNG file (default: next to the snapshot)")
+    pl.add_argument("--extent", type=_positive_float, default=None,
+                    help="half width of the projection in R⊕ (default: all)")
+    pl.add_argument("--map-extent", type=_positive_float, default=20.0, help="half width of the aggregate map in R⊕")
     pl.add_argument("--no-aggregates", action="store_true", help="skip the aggregate map")
     pl.set_defaults(func=cmd_plot)
 
     mv = sub.add_parser("movie", help="animated GIF of a run's snapshots")
     mv.add_argument("run_dir")
-    mv.add_argument("--out", help="GIF file (default RUN_DIR/movie.gif)")
-    mv.add_argument("--extent", type=float, default=8.0, help="half width in R⊕")
+    mv.add_argument("--out", type=_output_file, help="GIF file (default RUN_DIR/movie.gif)")
+    mv.add_argument("--extent", type=_positive_float, default=8.0, help="half width in R⊕")
     mv.add_argument("--fps", type=_positive_int, default=4, help="frames per second (default 4)")
     mv.set_defaults(func=cmd_movie)
     return p
 
 
+def _one_line(text: object) -> str:
+    """A message on one line (HDF5's and other libraries' messages hold newlines)."""
+    return " ".join(str(text).split())
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line.  Exit status: 0 done; 2 input refused before any work (a bad value, a
+    missing or corrupt file); 1 work that failed (a full disk, a failed run of a sweep); 128 +
+    the signal's number when SIGINT (130) or SIGTERM (143) stopped it; 70 an internal error (a
+    bug: one line, and the traceback with PROTOIMPACT_DEBUG=1)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    from .stopping import stop_cleanly_on_signals
+    from .stopping import interrupt_exit_code, stop_cleanly_on_signals
 
     stop_cleanly_on_signals()  # kill / a batch system's SIGTERM: checkpoint and stop like Ctrl-C
     try:
         return args.func(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return interrupt_exit_code()
     except (ValueError, OSError, RuntimeError) as exc:
-        print(f"protoimpact: error: {exc}", file=sys.stderr)
-        return 2
+        # a refusal (2), unless the error says it is a failure of work under way (exit_status 1:
+        # a failed run, a file that could not be written, a sweep that stopped)
+        print(f"protoimpact: error: {_one_line(exc)}", file=sys.stderr)
+        return getattr(exc, "exit_status", 2)
+    except Exception as exc:  # a bug: said in one line, not a traceback (which PROTOIMPACT_DEBUG=1 shows)
+        if os.environ.get("PROTOIMPACT_DEBUG"):
+            raise
+        print(f"protoimpact: internal error: {type(exc).__name__}: {_one_line(exc)} (a bug; "
+              "PROTOIMPACT_DEBUG=1 shows where)", file=sys.stderr)
+        return 70
 
 
 def app() -> None:  # console-script entry point

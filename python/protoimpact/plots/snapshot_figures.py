@@ -113,15 +113,20 @@ def make_movie(run_dir: str | Path, out: str | Path, extent: float = 8.0, fps: i
     from ..run import RunFolder
     from ..snapshot import read_snapshot
 
+    if not Path(run_dir).is_dir():
+        raise FileNotFoundError(f"{run_dir}: no such run folder")
     files = RunFolder(run_dir).snapshot_files()
     if not files:
         raise FileNotFoundError(f"{run_dir}: no snapshots to animate")
+    # every snapshot read first: a damaged one is refused before a frame is drawn, and leaves no
+    # half-made movie (matplotlib writes what it has when a frame fails)
+    snaps = [read_snapshot(path, require=("positions", "masses", "origin")) for path in files]
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 5))
 
     def frame(k: int):
         ax.clear()
-        snap = read_snapshot(files[k], require=("positions", "masses", "origin"))
+        snap = snaps[k]
         _projection(ax, snap["positions"], snap["origin"], extent)
         ax.set_title(f"t = {snap.time_t_p:.2f} t_P")
         return []

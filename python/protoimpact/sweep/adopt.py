@@ -19,14 +19,16 @@ import csv
 import math
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..analysis.outcome import STATES
+from ..config import RunConfig
 from .catalog import RESULT_COLUMNS, Catalog, CatalogError
-from .plan import SweepSpec, config_for, run_folder_name
+from .plan import MAX_REFINE_DEPTH, SweepSpec, config_for, run_folder_name
 
-__all__ = ["adopt_summary"]
+__all__ = ["adopt_summary", "read_adoptable", "adopt_rows", "Adoptable"]
 
 _MASS_COLUMNS = ("M_m", "M_b", "M_e", "M_iso")
 
@@ -46,6 +48,14 @@ def _number(text: str, column: str, where: str) -> float | None:
     return value
 
 
+def _whole(text: str, column: str, where: str, high: int) -> int:
+    """A whole number in 0 … high (blank: 0)."""
+    value = _number(text, column, where) or 0.0
+    if not (value.is_integer() and 0 <= value <= high):
+        raise CatalogError(f"{where}: column {column} holds {text}, not a whole number in 0 … {high}")
+    return int(value)
+
+
 def _read_rows(path: Path) -> list[dict[str, str]]:
     try:
         with open(path, newline="") as f:
@@ -60,34 +70,73 @@ def _read_rows(path: Path) -> list[dict[str, str]]:
         raise CatalogError(f"{path}: not a readable CSV summary ({exc})") from None
 
 
-def adopt_summary(catalog: Catalog, spec: SweepSpec, path: str | os.PathLike,
-                  say: Callable[[str], None] = lambda msg: None) -> int:
-    """Marks done, with the recorded results, every finished run of the summary at ``path`` that
-    is a run of ``spec`` not yet done in ``catalog``; returns how many."""
+@dataclass(frozen=True)
+class Adoptable:
+    """A finished run of a summary that is a run of the sweep: its configuration, folder name,
+    place in the refinement and recorded results."""
+
+    config: RunConfig
+    folder: str
+    origin: str
+    depth: int
+    summary: dict[str, Any]
+
+
+def read_adoptable(spec: SweepSpec, path: str | os.PathLike) -> tuple[list[Adoptable], int]:
+    """The finished runs of the summary at ``path`` that are runs of ``spec``, and how many
+    finished rows there are runs with other options; CatalogError naming the file, line and
+    column of anything malformed.  Reads only: the sweep checks every summary before it
+    creates anything."""
     path = Path(path)
-    adopted = foreign = 0
+    found: list[Adoptable] = []
+    foreign = 0
     for line, row in enumerate(_read_rows(path), start=2):
+        where = f"{path}, line {line}"
+        if None in row or None in row.values():  # (csv.DictReader's marks of a row longer or shorter than the header)
+            raise CatalogError(f"{where}: the row does not have the header's {len(row) - (None in row)} columns")
         if row["status"] != "done":
             continue
-        where = f"{path}, line {line}"
         x, q, v, g = (_number(row[c], c, where) for c in ("x", "mass_ratio", "vinf", "gamma"))
         if None in (x, q, v, g) or not row["outcome"]:
             raise CatalogError(f"{where}: a finished run without x, M_i/M_t, v_inf, gamma or outcome")
         if row["outcome"] not in STATES:
             raise CatalogError(f"{where}: outcome {row['outcome']!r} is not one of {', '.join(STATES)}")
-        cfg = config_for(spec, x, q, v, g)
-        if run_folder_name(cfg) != row["folder"]:
-            foreign += 1  # another sweep's run options: not this run
-            continue
-        catalog.add(cfg, row["folder"], origin=row["origin"] or "grid", depth=int(_number(row["depth"], "depth", where) or 0))
+        # every finished row is checked, this sweep's or not: a damaged summary is refused whole
         summary: dict[str, Any] = {c: _number(row[c], c, where) for c in (*RESULT_COLUMNS, "wall_time_s")}
         blank = [c for c in _MASS_COLUMNS if summary[c] is None]
         if blank:  # (L fractions may be blank: undefined without angular momentum; masses never are)
             raise CatalogError(f"{where}: a finished run with blank {', '.join(blank)}")
-        summary.update(outcome=row["outcome"], steps=int(_number(row["steps"], "steps", where) or 0),
+        summary.update(outcome=row["outcome"], steps=_whole(row["steps"], "steps", where, 2**63 - 1),
                        adopted_from=str(path))
-        adopted += catalog.adopt(cfg.digest(), summary)
+        depth = _whole(row["depth"], "depth", where, MAX_REFINE_DEPTH)
+        try:
+            cfg = config_for(spec, x, q, v, g)
+        except ValueError as exc:
+            raise CatalogError(f"{where}: {exc}") from None
+        if run_folder_name(cfg) != row["folder"]:
+            foreign += 1  # another sweep's run options: not this run
+            continue
+        found.append(Adoptable(cfg, row["folder"], row["origin"] or "grid", depth, summary))
+    return found, foreign
+
+
+def adopt_rows(catalog: Catalog, path: str | os.PathLike, rows: list[Adoptable], foreign: int = 0,
+               say: Callable[[str], None] = lambda msg: None) -> int:
+    """Marks done in ``catalog`` the runs ``rows`` (of :func:`read_adoptable`) not done there yet;
+    returns how many."""
+    adopted = 0
+    for row in rows:
+        catalog.add(row.config, row.folder, origin=row.origin, depth=row.depth)
+        adopted += catalog.adopt(row.config.digest(), row.summary)
     if adopted or foreign:
         say(f"adopted {adopted} finished run(s) from {path}"
             + (f"; {foreign} row(s) there are runs with other options and were left out" if foreign else ""))
     return adopted
+
+
+def adopt_summary(catalog: Catalog, spec: SweepSpec, path: str | os.PathLike,
+                  say: Callable[[str], None] = lambda msg: None) -> int:
+    """Marks done, with the recorded results, every finished run of the summary at ``path`` that
+    is a run of ``spec`` not yet done in ``catalog``; returns how many."""
+    rows, foreign = read_adoptable(spec, path)
+    return adopt_rows(catalog, path, rows, foreign, say)

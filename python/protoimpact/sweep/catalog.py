@@ -9,6 +9,7 @@ no other sweep is using them).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sqlite3
@@ -18,10 +19,11 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from .. import __version__
+from ..analysis.outcome import NOT_COLLIDED
 from ..config import RunConfig, from_dict
 from .plan import coarse_first
 
-__all__ = ["Catalog", "CatalogError", "RESULT_COLUMNS"]
+__all__ = ["Catalog", "CatalogError", "CatalogWriteError", "RESULT_COLUMNS"]
 
 RESULT_COLUMNS = ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass", "largest_L_orb",
                   "largest_l_spec", "n_central", "n_aggregates")
@@ -52,6 +54,35 @@ class CatalogError(RuntimeError):
     """A catalogue that cannot be used (different configuration, corrupt file, …)."""
 
 
+class CatalogWriteError(CatalogError):
+    """The catalogue could not be written (a full disk): the sweep stops; rows it could not
+    update are reset by the next sweep (:meth:`Catalog.reset_stale`)."""
+
+    exit_status = 1  # of the command (protoimpact.cli): a failure, not a refused input
+
+
+def _disk_full(exc: sqlite3.Error) -> bool:
+    return getattr(exc, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL
+
+
+def _write_error(path: Path, exc: sqlite3.Error) -> CatalogWriteError:
+    reason = f"no space left on device (SQLite: {exc})" if _disk_full(exc) else f"SQLite: {exc}"
+    return CatalogWriteError(f"cannot write the sweep catalogue {path}: {reason}; what the catalogue could not "
+                             "record (runs it still calls 'running') the next sweep in the folder takes up")
+
+
+def _writes(method):
+    """A catalogue method that writes: an SQLite failure becomes a CatalogWriteError naming the file."""
+    @functools.wraps(method)
+    def write(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except sqlite3.Error as exc:
+            raise _write_error(self.path, exc) from None
+
+    return write
+
+
 class Catalog:
     def __init__(self, path: str | os.PathLike, readonly: bool = False) -> None:
         """Opens (and creates, unless ``readonly``) the catalogue at ``path``; ``readonly`` reads
@@ -68,12 +99,15 @@ class Catalog:
                 self.db.execute("PRAGMA journal_mode=WAL")
                 self.db.executescript(SCHEMA)
         except sqlite3.DatabaseError as exc:
+            if _disk_full(exc):
+                raise _write_error(self.path, exc) from None
             raise CatalogError(f"{self.path}: not a usable sweep catalogue ({exc})") from None
 
     def close(self) -> None:
         self.db.close()
 
     # ---------------------------------------------------------------- identity of the sweep
+    @_writes
     def bind(self, base_digest: str, description: dict[str, Any]) -> None:
         """Claims an empty catalogue for a sweep configuration, or checks that it is the same one."""
         row = self.db.execute("SELECT value FROM meta WHERE key = 'base_digest'").fetchone()
@@ -95,6 +129,7 @@ class Catalog:
         return {r["key"]: r["value"] for r in self.db.execute("SELECT key, value FROM meta")}
 
     # ---------------------------------------------------------------- rows
+    @_writes
     def add(self, cfg: RunConfig, folder: str, origin: str = "grid", depth: int = 0) -> bool:
         """Adds a pending run unless it is already there; returns whether it was new."""
         cur = self.db.execute(
@@ -104,6 +139,7 @@ class Catalog:
              json.dumps(cfg.to_dict()), origin, depth))
         return cur.rowcount == 1
 
+    @_writes
     def reset_stale(self) -> int:
         """Rows left 'running' by a dead sweep go back to pending (call with the folder lock held)."""
         return self.db.execute("UPDATE runs SET status = 'pending', worker = NULL WHERE status = 'running'").rowcount
@@ -130,10 +166,12 @@ class Catalog:
         return sorted(pending, key=lambda r: (r["id"] not in on_boundary, r["depth"], not resumable(r),
                                               rank[r["id"]], r["gamma"], r["vinf"], r["mass_ratio"], r["x"]))
 
+    @_writes
     def mark_running(self, run_id: str, worker: str) -> None:
         self.db.execute("UPDATE runs SET status = 'running', worker = ?, started = ?, attempts = attempts + 1, "
                         "error = NULL WHERE id = ?", (worker, time.time(), run_id))
 
+    @_writes
     def _finish(self, run_id: str, summary: dict[str, Any]) -> bool:
         """Marks a run that is not done yet done, with its results, in one transaction."""
         values = [summary.get(c) for c in RESULT_COLUMNS]
@@ -156,6 +194,7 @@ class Catalog:
         here already (a result of this sweep is never replaced); returns whether it was adopted."""
         return self._finish(run_id, summary)
 
+    @_writes
     def update_result(self, run_id: str, summary: dict[str, Any]) -> None:
         """Replaces the results of a done run (after a re-analysis)."""
         values = [summary.get(c) for c in RESULT_COLUMNS]
@@ -163,6 +202,7 @@ class Catalog:
             f"UPDATE runs SET outcome = ?, {', '.join(f'{c} = ?' for c in RESULT_COLUMNS)}, result = ? "
             f"WHERE id = ? AND status = 'done'", (summary.get("outcome"), *values, json.dumps(summary), run_id))
 
+    @_writes
     def mark_failed(self, run_id: str, error: str) -> None:
         self.db.execute("UPDATE runs SET status = 'failed', finished = ?, error = ? WHERE id = ?",
                         (time.time(), error[:2000], run_id))
@@ -186,6 +226,8 @@ def _between_different_outcomes(rows: list[sqlite3.Row]) -> set[str]:
     depth) ended in different outcomes: the phase boundary lies somewhere among them."""
     groups: dict[tuple, list[sqlite3.Row]] = {}
     for r in rows:
+        if r["outcome"] == NOT_COLLIDED:  # ended before its collision: it marks no boundary
+            continue
         groups.setdefault((r["gamma"], r["vinf"], r["mass_ratio"]), []).append(r)
     found: set[str] = set()
     for members in groups.values():

@@ -17,6 +17,13 @@ PAPER_X = (0.05,) + tuple(round(0.1 * k, 10) for k in range(1, 21)) + (2.5,)
 #: the reproduction's grid: 0.1 … 2.0 in steps of 0.05 (issue 6), plus 0.05 and 2.5
 REPRODUCTION_X = (0.05,) + tuple(round(0.05 * k, 10) for k in range(2, 41)) + (2.5,)
 GRID_KEYS = ("x", "mass_ratio", "vinf", "gamma")
+#: More values on one axis, or runs in one sweep, than this is a mistake (a step of 1e-12 for
+#: '0:1:STEP'), refused before the grid is built: 10,000 runs of 2,120 particles are a week on 2 cores.
+MAX_GRID_VALUES = 10_000
+MAX_RUNS = 10_000
+#: bisection levels of the refinement: 30 halve a gap a billion times, beyond the 1e-10 to which
+#: refinement x values are rounded
+MAX_REFINE_DEPTH = 30
 
 #: named sweeps; "quick" is the README's main job (≤ 15 minutes on 2 cores)
 PRESETS: dict[str, dict[str, Any]] = {
@@ -41,6 +48,8 @@ def parse_values(text: str, name: str) -> tuple[float, ...]:
             numbers = [float(v) for v in part.split(":")]
         except ValueError:
             raise ConfigError(f"{name}: cannot read {part!r} as a number or START:STOP:STEP") from None
+        if not all(math.isfinite(v) for v in numbers):
+            raise ConfigError(f"{name}: values must be finite, got {part!r}")
         if len(numbers) == 1:
             values.append(numbers[0])
             continue
@@ -51,11 +60,18 @@ def parse_values(text: str, name: str) -> tuple[float, ...]:
             raise ConfigError(f"{name}: range step must be > 0 in {part!r}")
         if stop < start:
             raise ConfigError(f"{name}: inverted range {part!r} (stop < start)")
-        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        span = (stop - start) / step  # counted before a single value is made
+        if not span < MAX_GRID_VALUES:
+            raise ConfigError(f"{name}: the range {part!r} has {span + 1:.3g} values, more than the "
+                              f"{MAX_GRID_VALUES:,} a sweep axis may have")
+        count = int(math.floor(span + 1e-9)) + 1
         values.extend(round(start + k * step, 12) for k in range(count))
-    if not all(math.isfinite(v) for v in values):
-        raise ConfigError(f"{name}: values must be finite")
-    return tuple(sorted(set(values)))
+        if len(values) > MAX_GRID_VALUES:
+            break
+    values = sorted(set(values))
+    if len(values) > MAX_GRID_VALUES:
+        raise ConfigError(f"{name}: {len(values):,} values or more, more than the {MAX_GRID_VALUES:,} a sweep axis may have")
+    return tuple(values)
 
 
 def coarse_first(n: int) -> list[int]:
@@ -94,11 +110,17 @@ class SweepSpec:
         for key in GRID_KEYS:
             if len(getattr(self, key)) == 0:
                 raise ConfigError(f"sweep: empty list of {key} values")
-        if isinstance(self.refine_depth, bool) or not isinstance(self.refine_depth, int) or self.refine_depth < 0:
-            raise ConfigError(f"refine_depth must be an integer >= 0, got {self.refine_depth!r}")
+        runs = math.prod(len(getattr(self, key)) for key in GRID_KEYS)
+        if runs > MAX_RUNS:  # before a single configuration is built
+            raise ConfigError(f"sweep: {' × '.join(str(len(getattr(self, k))) for k in GRID_KEYS)} = {runs:,} runs "
+                              f"(x × M_i/M_t × v_inf × gamma), more than the {MAX_RUNS:,} a sweep may have")
+        depth = self.refine_depth
+        if isinstance(depth, bool) or not isinstance(depth, int) or not 0 <= depth <= MAX_REFINE_DEPTH:
+            raise ConfigError(f"refine_depth must be an integer in 0 … {MAX_REFINE_DEPTH}, got {depth!r}")
         tolerance = self.refine_tolerance
-        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not tolerance > 0:
-            raise ConfigError(f"refine_tolerance must be > 0, got {self.refine_tolerance!r}")
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not tolerance >= 1e-9:
+            raise ConfigError(f"refine_tolerance must be >= 1e-9 (refinement x values are rounded to 1e-10), "
+                              f"got {self.refine_tolerance!r}")
         for cfg in expand_grid(self):  # every run must be valid before any work
             pass
 

@@ -15,18 +15,22 @@ import os
 import traceback
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..analysis.outcome import NOT_COLLIDED
 from ..config import from_dict
-from ..files import remove_stale_temporaries
+from ..files import DiskFull, remove_stale_temporaries
+from ..run import record_lost_run
 from ..stopping import stop_cleanly_on_signals, stop_requested
-from .adopt import adopt_summary
+from .adopt import adopt_rows, read_adoptable
 from .catalog import Catalog, CatalogError
 from .plan import SweepSpec, config_for, expand_grid, run_folder_name
 
-__all__ = ["run_sweep", "execute_run", "summarise", "SweepFolder", "refinement_candidates", "reanalyse"]
+__all__ = ["run_sweep", "execute_run", "summarise", "SweepFolder", "SweepStopped", "refinement_candidates",
+           "reanalyse", "WORKER_TIMEOUT"]
 
 
 class SweepFolder:
@@ -37,6 +41,14 @@ class SweepFolder:
     runs = property(lambda self: self.path / "runs")
     lock = property(lambda self: self.path / ".lock")
     spec = property(lambda self: self.path / "sweep.json")
+
+    def counts(self) -> dict[str, int]:
+        """Runs of the catalogue by status ('pending', 'running', 'done', 'failed')."""
+        catalog = Catalog(self.catalog, readonly=True)
+        try:
+            return catalog.counts()
+        finally:
+            catalog.close()
 
 
 def summarise(folder: Path) -> dict[str, Any]:
@@ -100,9 +112,12 @@ def _die_with_parent() -> None:
 
 def refinement_candidates(rows: list[Any], spec: SweepSpec) -> list[tuple[float, float, float, float, int]]:
     """Midpoints between x neighbours (same mass ratio, v_∞, γ) that ended in different outcome
-    states, while the gap exceeds the tolerance and the depth limit allows."""
+    states, while the gap exceeds the tolerance and the depth limit allows (runs that ended before
+    their collision, 'not yet collided', are no neighbours)."""
     groups: dict[tuple, list] = {}
     for r in rows:
+        if r["outcome"] == NOT_COLLIDED:  # a run that ended before its collision marks no boundary
+            continue
         groups.setdefault((r["mass_ratio"], r["vinf"], r["gamma"]), []).append(r)
     out = []
     for (q, v, g), members in groups.items():
@@ -134,43 +149,83 @@ class _Task:
     folder: Path
 
 
+class SweepStopped(RuntimeError):
+    """A sweep that stopped before its queue was done: a full disk, a cluster without workers.
+    What finished is in the catalogue; running the sweep again goes on."""
+
+    exit_status = 1  # of the command (protoimpact.cli): a failure, not a refused input
+
+
+#: how long a sweep on a Dask cluster waits for workers when the cluster has none [s]
+WORKER_TIMEOUT = 600.0
+
+
 def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = None, threads: int | None = None,
               scheduler: str | None = None, log: Callable[[str], None] | None = None,
-              progress: bool = True, adopt: list[str | os.PathLike] = ()) -> SweepFolder:
+              progress: bool = True, adopt: list[str | os.PathLike] = (),
+              worker_timeout: float | None = None) -> SweepFolder:
     """Runs every pending run of ``spec`` in the sweep folder ``out`` (resuming what was
     interrupted, retrying what failed), refines phase boundaries, and returns the folder.
     ``adopt``: summary.csv files of other sweeps whose finished runs of ``spec`` count as done
-    here (see :mod:`protoimpact.sweep.adopt`)."""
+    here (see :mod:`protoimpact.sweep.adopt`).  ``worker_timeout``: seconds a Dask cluster may
+    have no workers before the sweep stops (:class:`SweepStopped`; default ``WORKER_TIMEOUT``).
+
+    Everything that can be refused is checked before anything is created: the folder, the
+    scheduler (connected to), the summaries to adopt.  A run that fails is marked failed (also in
+    its run.json when its worker died with it) and the others go on; a full disk stops the sweep
+    from starting more runs."""
     say = log or (lambda msg: None)
     sf = SweepFolder(out)
-    sf.path.mkdir(parents=True, exist_ok=True)
-    sf.runs.mkdir(exist_ok=True)
-    with _sweep_lock(sf):
-        remove_stale_temporaries(sf.path)  # a report interrupted while it wrote
-        catalog = Catalog(sf.catalog)
-        try:
-            catalog.bind(spec.base_digest(), spec.to_dict())
-            stale = catalog.reset_stale()
-            if stale:
-                say(f"{stale} run(s) queued or running when an earlier sweep stopped go back in the queue "
-                    f"(those it had started resume from their checkpoints)")
-            for cfg in expand_grid(spec):
-                catalog.add(cfg, run_folder_name(cfg))
-            for summary in adopt:
-                adopt_summary(catalog, spec, summary, say)
-            # first the executor: a wrong scheduler address must fail now, not after hours of relaxing bodies
-            executor = _make_executor(workers, threads, scheduler, spec.base.particles)
+    _check_sweep_folder(sf)
+    adoptable = [(path, *read_adoptable(spec, path)) for path in adopt]
+    # first the executor: a wrong scheduler address must fail now, not after hours of relaxing bodies
+    executor = _make_executor(workers, threads, scheduler, spec.base.particles,
+                              WORKER_TIMEOUT if worker_timeout is None else worker_timeout, say)
+    try:
+        sf.path.mkdir(parents=True, exist_ok=True)
+        sf.runs.mkdir(exist_ok=True)
+        with _sweep_lock(sf):
+            remove_stale_temporaries(sf.path)  # a report interrupted while it wrote
+            catalog = Catalog(sf.catalog)
             try:
-                _prepare_bodies(catalog, sf, say)
-                _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
-            except KeyboardInterrupt:
-                executor.interrupt()
-                raise
+                catalog.bind(spec.base_digest(), spec.to_dict())
+                stale = catalog.reset_stale()
+                if stale:
+                    say(f"{stale} run(s) queued or running when an earlier sweep stopped go back in the queue "
+                        f"(those it had started resume from their checkpoints)")
+                for cfg in expand_grid(spec):
+                    catalog.add(cfg, run_folder_name(cfg))
+                for path, rows, foreign in adoptable:
+                    adopt_rows(catalog, path, rows, foreign, say)
+                try:
+                    _prepare_bodies(catalog, sf, say)
+                    _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
+                except KeyboardInterrupt:
+                    executor.interrupt()
+                    raise
+                except SweepStopped:
+                    with contextlib.suppress(CatalogError):
+                        catalog.reset_stale()  # runs handed to workers that never ran them go back in the queue
+                    raise
             finally:
-                executor.close()
-        finally:
-            catalog.close()
+                catalog.close()
+    finally:
+        executor.close()
     return sf
+
+
+def _check_sweep_folder(sf: SweepFolder) -> None:
+    """Refuses (before anything is created) an output that is a file, or a folder that holds
+    other things than a sweep: a sweep folder is new, an earlier sweep's, or holds run folders
+    only (``runs/``: copied there to be taken up, see docs/sweeps.md)."""
+    p = sf.path
+    if p.exists() and not p.is_dir():
+        raise CatalogError(f"sweep folder {p} exists and is not a folder")
+    if p.is_dir() and not sf.catalog.exists():
+        others = sorted(c.name for c in p.iterdir() if c.name not in (".lock", "runs"))
+        if others:
+            raise CatalogError(f"{p} holds {', '.join(others[:3])}{' …' if len(others) > 3 else ''} and no sweep "
+                               "(no catalog.sqlite): choose a new folder for the sweep")
 
 
 @contextlib.contextmanager
@@ -234,20 +289,36 @@ def _prepare_bodies(catalog: Catalog, sf: SweepFolder, say: Callable[[str], None
 
 class _LocalExecutor:
     def __init__(self, workers: int, threads: int) -> None:
-        import multiprocessing as mp
-
-        self.threads = threads
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_init_worker, initargs=(threads,))
+        self.workers, self.threads = workers, threads
+        self.pool = self._new_pool()
         self.name = f"local pool ({workers} × {threads} thread(s))"
         self.slots = workers  # runs handed out at a time, so the queue's order follows each result
 
+    def _new_pool(self) -> ProcessPoolExecutor:
+        import multiprocessing as mp
+
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context("spawn"),
+                                   initializer=_init_worker, initargs=(self.threads,))
+
     def submit(self, cfg: dict, folder: str):
-        return self.pool.submit(execute_run, cfg, folder, self.threads)
+        try:
+            return self.pool.submit(execute_run, cfg, folder, self.threads)
+        except BrokenProcessPool:
+            # a worker died (killed, out of memory): the pool stopped with it and its runs failed;
+            # the sweep goes on with a new pool
+            self.pool.shutdown(wait=True, cancel_futures=True)
+            self.pool = self._new_pool()
+            return self.pool.submit(execute_run, cfg, folder, self.threads)
 
     def wait(self, futures):
         done, _ = wait(futures, return_when=FIRST_COMPLETED)
         return done
+
+    def describe(self, exc: BaseException) -> str | None:
+        """Why a run failed without an error of its own (its worker died), or None."""
+        if isinstance(exc, BrokenProcessPool):
+            return "its worker process died (killed by a signal or out of memory) and the local pool stopped with it"
+        return None
 
     def interrupt(self) -> None:
         """Asks every worker to checkpoint its run and stop (SIGTERM, see stop_cleanly_on_signals)."""
@@ -260,7 +331,10 @@ class _LocalExecutor:
 
 
 class _DaskExecutor:
-    def __init__(self, address: str) -> None:
+    #: how often the sweep looks whether the cluster still has workers while it waits [s]
+    POLL = 5.0
+
+    def __init__(self, address: str, worker_timeout: float, say: Callable[[str], None]) -> None:
         try:
             from distributed import Client
         except ImportError:
@@ -269,16 +343,54 @@ class _DaskExecutor:
             self.client = Client(address, timeout="10s")
         except (OSError, TimeoutError) as exc:
             raise CatalogError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        except (ValueError, TypeError) as exc:  # an address Dask cannot parse
+            raise CatalogError(f"--scheduler {address!r} is not a Dask scheduler address ({exc}); "
+                               "expected e.g. tcp://host:8786") from None
+        self.address, self.worker_timeout, self.say = address, worker_timeout, say
         self.name = f"Dask scheduler {address}"
         self.slots = None  # the whole queue at once: the scheduler spreads it over a cluster that may grow
 
     def submit(self, cfg: dict, folder: str):
         return self.client.submit(execute_run, cfg, folder, None, pure=False)
 
+    def _workers(self) -> int:
+        try:
+            return len(self.client.scheduler_info()["workers"])
+        except Exception:  # (a scheduler that stopped answering has no workers for us either)
+            return 0
+
     def wait(self, futures):
+        """The futures that finished; waits while the cluster has workers, says so when it has
+        none, and stops the sweep (SweepStopped) when it has had none for ``worker_timeout``."""
+        import time
+
         from distributed import wait as dwait
 
-        return dwait(list(futures), return_when="FIRST_COMPLETED").done
+        without_since = None
+        while True:
+            try:
+                return dwait(list(futures), timeout=self.POLL, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                pass
+            if self._workers():
+                if without_since is not None:
+                    self.say(f"the Dask cluster at {self.address} has workers again")
+                without_since = None
+                continue
+            now = time.monotonic()
+            if without_since is None:
+                without_since = now
+                self.say(f"the Dask cluster at {self.address} has no workers: waiting up to "
+                         f"{self.worker_timeout:g} s for one")
+            elif now - without_since >= self.worker_timeout:
+                raise SweepStopped(f"the Dask cluster at {self.address} has had no workers for "
+                                   f"{now - without_since:.0f} s: the sweep stopped with {len(futures)} run(s) "
+                                   "unfinished (they stay in the queue: run the sweep again when it has workers)")
+
+    def describe(self, exc: BaseException) -> str | None:
+        if type(exc).__name__ == "KilledWorker":  # (distributed.scheduler.KilledWorker)
+            return f"Dask gave up on it after its workers died running it ({exc})"
+        return None
 
     def interrupt(self) -> None:
         """The cluster's runs go on (another client resumes the sweep); only this client stops."""
@@ -287,9 +399,10 @@ class _DaskExecutor:
         self.client.close()
 
 
-def _make_executor(workers: int | None, threads: int | None, scheduler: str | None, particles: int = 0):
+def _make_executor(workers: int | None, threads: int | None, scheduler: str | None, particles: int = 0,
+                   worker_timeout: float = WORKER_TIMEOUT, say: Callable[[str], None] = lambda msg: None):
     if scheduler:
-        return _DaskExecutor(scheduler)
+        return _DaskExecutor(scheduler, worker_timeout, say)
     cores = os.cpu_count() or 1
     # Measured on 2 cores: 2,120 particles run best as one run per core; 21,200 particles as one
     # run on both cores (0.139 s/step) rather than two single-threaded runs (0.43 s/step each).
@@ -335,6 +448,20 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
             catalog.mark_running(row["id"], executor.name)
             futures[executor.submit(json.loads(row["config"]), str(folder))] = _Task(row["id"], folder)
 
+    disk_full: list[str] = []  # the errors of runs that found the disk full: no more runs are started
+
+    def failed(task: _Task, exc: BaseException) -> None:
+        # a failed run is recorded, the sweep goes on; a run whose worker died is recorded in its
+        # run.json too (nobody else can: its process is gone)
+        lost = executor.describe(exc)
+        error = f"{type(exc).__name__}: {lost or exc}"
+        catalog.mark_failed(task.run_id, error + "\n" + "".join(traceback.format_exception(exc))[-1500:])
+        if lost:
+            record_lost_run(task.folder, f"failed in the sweep's worker: {lost}")
+        if getattr(exc, "disk_full", False) or DiskFull.raised_by(exc):
+            disk_full.append(str(exc))
+        say(f"run {task.folder.name} failed: {error}")
+
     hand_out()
     try:
         while futures:
@@ -344,10 +471,8 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
                     summary = fut.result()
                 except KeyboardInterrupt:
                     raise
-                except BaseException as exc:  # a failed run is recorded, the sweep goes on
-                    catalog.mark_failed(task.run_id, f"{type(exc).__name__}: {exc}\n"
-                                                     + "".join(traceback.format_exception(exc))[-1500:])
-                    say(f"run {task.folder.name} failed: {type(exc).__name__}: {exc}")
+                except BaseException as exc:
+                    failed(task, exc)
                 else:
                     catalog.mark_done(task.run_id, summary)
                 if bar is not None:
@@ -357,7 +482,13 @@ def _execute_pending(catalog: Catalog, sf: SweepFolder, executor, say: Callable[
             if added and bar is not None:
                 bar.total += added
                 bar.refresh()
-            hand_out()
+            if not disk_full:
+                hand_out()
     finally:
         if bar is not None:
             bar.close()
+    if disk_full:
+        counts = catalog.counts()
+        raise SweepStopped(f"{disk_full[0]} — the sweep stopped starting runs on the full disk: "
+                           f"{counts.get('failed', 0)} run(s) failed, {counts.get('pending', 0)} not started; run the "
+                           "sweep again once there is space (the failed runs resume from their checkpoints)")
