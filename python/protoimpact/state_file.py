@@ -38,7 +38,8 @@ def read_state(group) -> dict[str, Any]:
                      time=float(group.attrs["time"]), dt=float(group.attrs["dt"]), dt_far=float(group.attrs["dt"]),
                      steps=int(group.attrs["steps"]), far_steps=0, converted_from="0.1.0")
         return state
-    missing = [key for key in STATE_ARRAYS if key not in group] + [key for key in STATE_SCALARS if key not in group.attrs]
+    missing = [key for key in STATE_ARRAYS if key not in group]
+    missing += [key for key in STATE_SCALARS if key not in group.attrs]
     if missing:
         raise KeyError(f"no {', '.join('state/' + key for key in missing)}")
     state = {key: group[key][()] for key in STATE_ARRAYS}

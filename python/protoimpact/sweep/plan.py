@@ -70,7 +70,8 @@ def parse_values(text: str, name: str) -> tuple[float, ...]:
             break
     values = sorted(set(values))
     if len(values) > MAX_GRID_VALUES:
-        raise ConfigError(f"{name}: {len(values):,} values or more, more than the {MAX_GRID_VALUES:,} a sweep axis may have")
+        raise ConfigError(f"{name}: {len(values):,} values or more, more than the {MAX_GRID_VALUES:,} a sweep axis "
+                          "may have")
     return tuple(values)
 
 
