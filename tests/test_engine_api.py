@@ -281,3 +281,29 @@ def test_snapshot_hydro_eq17_sum_matches_brute_force():
         unit = np.where(r[..., None] > 0, dx / r[..., None], 0.0)
     expected_acc = -np.sum((m[None, :] * term * dwdr)[..., None] * unit, axis=1)
     np.testing.assert_allclose(acc, expected_acc, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda sim: sim.step(-5), "n must be >= 0, got -5"),  # a raw PyO3 OverflowError before
+    (lambda sim: sim.step(1.5), "n must be a whole number, got 1.5"),  # 1 step, silently, before
+    (lambda sim: sim.advance_to(sim.time + 1.0, lambda s: True, every=0), "every must be >= 1, got 0"),  # accepted
+    (lambda sim: engine.Simulation.restore({k: v for k, v in sim.checkpoint().items() if k != "h"}, gamma=4.0, K=K4),
+     "the state to restore lacks h"),  # a bare KeyError: 'h' before
+    (lambda sim: engine.Simulation(sim.positions, sim.velocities, sim.masses, sim.h, np.full(len(sim), 0.7),
+                                   gamma=4.0, K=K4), "tags must be whole numbers"),  # truncated to 0 before
+    (lambda sim: engine.Simulation(sim.positions, sim.velocities, sim.masses, sim.h, np.full(len(sim), 2**40),
+                                   gamma=4.0, K=K4), "tags must be in -2147483648"),  # wrapped before
+])
+def test_bad_arguments_of_the_python_face_are_value_errors_naming_them(call, message):
+    pos, vel, m, h = ball(200)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    with pytest.raises(ValueError, match=message):
+        call(sim)
+
+
+def test_whole_float_tags_and_steps_are_taken_as_the_integers_they_are():
+    pos, vel, m, h = ball(200)
+    sim = engine.Simulation(pos, vel, m, h, np.ones(len(m)), gamma=4.0, K=K4)
+    assert sim.tags.dtype == np.int32 and np.all(sim.tags == 1)
+    sim.step(2.0)
+    assert sim.far_steps == 2

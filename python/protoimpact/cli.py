@@ -33,16 +33,6 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-    return value
-
-
 #: counts given on the command line beyond these are typos: steps, samples, frames per second;
 #: processes and threads (each one a process or an OS thread started at once)
 MAX_COUNT = 1_000_000

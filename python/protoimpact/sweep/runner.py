@@ -12,6 +12,7 @@ import contextlib
 import fcntl
 import json
 import os
+import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -188,30 +189,35 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
             remove_stale_temporaries(sf.path)  # a report interrupted while it wrote
             catalog = Catalog(sf.catalog)
             try:
-                catalog.bind(spec.base_digest(), spec.to_dict())
-                stale = catalog.reset_stale()
-                if stale:
-                    say(f"{stale} run(s) queued or running when an earlier sweep stopped go back in the queue "
-                        f"(those it had started resume from their checkpoints)")
-                for cfg in expand_grid(spec):
-                    catalog.add(cfg, run_folder_name(cfg))
-                for path, rows, foreign in adoptable:
-                    adopt_rows(catalog, path, rows, foreign, say)
-                try:
-                    _prepare_bodies(catalog, sf, say)
-                    _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
-                except KeyboardInterrupt:
-                    executor.interrupt()
-                    raise
-                except SweepStopped:
-                    with contextlib.suppress(CatalogError):
-                        catalog.reset_stale()  # runs handed to workers that never ran them go back in the queue
-                    raise
+                _fill_catalog(catalog, spec, adoptable, say)
+                _prepare_bodies(catalog, sf, say)
+                _execute_pending(catalog, sf, executor, say, progress, lambda: _add_refinement(catalog, spec, say))
+            except KeyboardInterrupt:
+                executor.interrupt()
+                raise
+            except SweepStopped:
+                with contextlib.suppress(CatalogError):
+                    catalog.reset_stale()  # runs handed to workers that never ran them go back in the queue
+                raise
             finally:
                 catalog.close()
     finally:
         executor.close()
     return sf
+
+
+def _fill_catalog(catalog: Catalog, spec: SweepSpec, adoptable: list, say: Callable[[str], None]) -> None:
+    """Binds the catalogue to the sweep, puts back in the queue what an earlier sweep left
+    running, and adds the grid's runs and the adopted ones."""
+    catalog.bind(spec.base_digest(), spec.to_dict())
+    stale = catalog.reset_stale()
+    if stale:
+        say(f"{stale} run(s) queued or running when an earlier sweep stopped go back in the queue "
+            f"(those it had started resume from their checkpoints)")
+    for cfg in expand_grid(spec):
+        catalog.add(cfg, run_folder_name(cfg))
+    for path, rows, foreign in adoptable:
+        adopt_rows(catalog, path, rows, foreign, say)
 
 
 def _check_sweep_folder(sf: SweepFolder) -> None:
@@ -362,8 +368,6 @@ class _DaskExecutor:
     def wait(self, futures):
         """The futures that finished; waits while the cluster has workers, says so when it has
         none, and stops the sweep (SweepStopped) when it has had none for ``worker_timeout``."""
-        import time
-
         from distributed import wait as dwait
 
         without_since = None
