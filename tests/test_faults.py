@@ -466,5 +466,5 @@ def test_a_sweep_refused_at_start_up_creates_nothing(tmp_path, capsys, extra, pr
     extra = [a.format(missing=tmp_path / "missing.csv", garbage=garbage) for a in extra]
     out = tmp_path / "s"
     assert main(["sweep", "--quiet", "--out", str(out), "--x", "0.5", "--particles", "1000", *extra]) == 2
-    assert problem in _one_line(capsys.readouterr().err)
     assert not out.exists()
+    assert problem in _one_line(capsys.readouterr().err)

@@ -486,3 +486,17 @@ def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_p
     folder = RunFolder(tmp_path / "run")
     assert folder.read_info()["status"] == "interrupted"
     assert folder.checkpoint.exists()
+
+
+def test_the_snapshots_of_a_run_that_ends_before_contact_are_not_yet_collided(reference_run, capsys):
+    """0 … 0.3 t_P of an x = 0.8 encounter: the bodies approach from 5 R_t to about 3.5 R_t.  The
+    outcome rules called this a 'multiple impact' (the impactor is an aggregate on a merging orbit)."""
+    from protoimpact.analysis import analyze_file
+
+    for path in reference_run.snapshot_files():
+        result = analyze_file(path)
+        big = result["aggregates"][0]
+        assert result["outcome"] == "not yet collided", path.name
+        assert big["n_i"] == 57 and not big["moving_away"] and abs(big["e"] - 1.0) < 1e-3
+    assert main(["analyze", str(reference_run.snapshot(0))]) == 0
+    assert "outcome: not yet collided" in capsys.readouterr().out

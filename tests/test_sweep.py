@@ -529,3 +529,35 @@ def test_reanalyse_rewrites_results_without_running(local_sweep, monkeypatch):
     after = _catalogue(local_sweep)
     assert [r["outcome"] for r in after] == [r["outcome"] for r in before]
     assert [r["M_m"] for r in after] == [r["M_m"] for r in before]
+
+
+def test_runs_that_ended_before_their_collision_mark_no_phase_and_stay_out_of_table_3(tmp_path):
+    """The report and the refinement take 'not yet collided' for what it is: no outcome.  (The map
+    figure of a sweep over v_inf failed when no run had an outcome it knew.)"""
+    from protoimpact.report import build_report
+    from protoimpact.sweep.catalog import Catalog
+    from protoimpact.sweep.plan import expand_grid, run_folder_name
+
+    s = spec(x=(0.5, 1.0, 1.5, 2.0), vinf=(0.0, 0.5), refine_depth=2)
+    catalog = Catalog(tmp_path / "catalog.sqlite")
+    catalog.bind(s.base_digest(), s.to_dict())
+    outcome = {0.5: "merging", 1.0: "not yet collided", 1.5: "passing", 2.0: "not yet collided"}
+    for cfg in expand_grid(s):
+        catalog.add(cfg, run_folder_name(cfg))
+        state = outcome[cfg.x]
+        catalog.mark_done(cfg.digest(), {"outcome": state, "M_m": 1.0 if state != "passing" else 0.0, "M_b": 0.0,
+                                         "M_e": 0.0 if state != "passing" else 1.0, "M_iso": 0.0, "L_m": 0.5,
+                                         "L_b": 0.0, "L_e": 0.5, "largest_mass": 1.0, "largest_L_orb": 0.5,
+                                         "largest_l_spec": 1.0, "n_central": 900, "n_aggregates": 1})
+    # 1.0 and 2.0 tell nothing: the one boundary lies between 0.5 (merging) and 1.5 (passing), and
+    # the refinement bisects that gap (not 0.5–1.0, 1.0–1.5, 1.5–2.0 as between four outcomes)
+    assert sorted({c[0] for c in refinement_candidates(catalog.rows(), s)}) == [1.0]
+    catalog.close()
+    paths = build_report(tmp_path)
+    groups = json.loads(paths["results"].read_text())["groups"]
+    assert [g["not_collided"] for g in groups] == [[1.0, 2.0], [1.0, 2.0]]
+    assert [(b["between"], b["from"], b["to"]) for b in groups[0]["boundaries"]] == [([0.5, 1.5], "merging", "passing")]
+    # Table 3 from 0.5 and 1.5 only: m = 1, 1, 0 at x = 0 … 0.5, 1.5 (piecewise linear), f₂ = 0.5 + 0.5
+    assert groups[0]["table3"]["M_m"]["f2"] == pytest.approx(1.0)
+    assert "2 run(s) ended before the collision" in paths["report"].read_text()
+    assert (paths["figures"] / "map-vinf.png").exists()
