@@ -3,12 +3,15 @@ aggregate map with the instantaneous orbits and class colours (Fig. 3(h)); run m
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .. import units
+from ..files import DiskFull, WriteError, atomic_path
+from . import save_figure
 
 __all__ = ["plot_projection", "plot_aggregate_map", "make_movie"]
 
@@ -48,7 +51,7 @@ def plot_projection(snapshot_path: str | Path, out: str | Path, extent: float | 
     ax.set_title(f"t = {snap.time_t_p:.2f} t_P")
     ax.legend(markerscale=8, fontsize=8, loc="upper right")
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return Path(out)
 
@@ -101,7 +104,7 @@ def plot_aggregate_map(analysis: dict[str, Any], positions: np.ndarray, out: str
     ax.set_title(f"t = {analysis['time'] / units.T_P:.2f} t_P — outcome: {analysis['outcome']}")
     ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)
     return Path(out)
 
@@ -132,6 +135,14 @@ def make_movie(run_dir: str | Path, out: str | Path, extent: float = 8.0, fps: i
         return []
 
     anim = FuncAnimation(fig, frame, frames=len(files), blit=False)
-    anim.save(str(out), writer=PillowWriter(fps=fps))
-    plt.close(fig)
-    return Path(out)
+    out = Path(out)
+    tmp = atomic_path(out).with_suffix(".tmp.gif")  # (Pillow takes the format from the suffix)
+    try:  # written whole or not at all, as every file of the package
+        anim.save(str(tmp), writer=PillowWriter(fps=fps))
+        os.replace(tmp, out)
+    except OSError as exc:
+        raise (DiskFull(out) if DiskFull.raised_by(exc) else WriteError(out, exc.strerror or str(exc))) from None
+    finally:
+        tmp.unlink(missing_ok=True)
+        plt.close(fig)
+    return out

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.outcome import NOT_COLLIDED, STATES, phase_spans
+from . import save_figure
 from ..paper import PHASE_BOUNDARIES as PAPER_BOUNDARIES  # (SPEC §7, Fig. 8)
 
 __all__ = ["figure_mass", "figure_angular_momentum", "figure_largest", "save", "PAPER_BOUNDARIES"]
@@ -91,8 +92,8 @@ def save(fig, stem: Path) -> list[Path]:
 
     # not with_suffix: a stem like "fig8-q0.06-v0-g4" has dots that are not a suffix
     paths = [stem.parent / f"{stem.name}.png", stem.parent / f"{stem.name}.pdf"]
-    fig.savefig(paths[0], dpi=130)
-    fig.savefig(paths[1])
+    save_figure(fig, paths[0], dpi=130)
+    save_figure(fig, paths[1])
     plt.close(fig)
     return paths
 
