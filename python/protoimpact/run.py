@@ -380,10 +380,7 @@ def _failure_recorded(folder: RunFolder, info: dict[str, Any]):
     """Before the run loop (relaxing the bodies, building the simulation): a failure or an
     interrupt is recorded in run.json, which never stays 'running' for a run nobody runs."""
     def stopped(status: str, exc: BaseException | None = None) -> None:
-        info["status"] = status
-        if exc is not None:
-            info["error"] = f"{type(exc).__name__}: {exc}"
-        write_json_atomic(folder.info, info)
+        _write_status(folder, info, status, exc)
 
     try:
         yield
@@ -392,6 +389,14 @@ def _failure_recorded(folder: RunFolder, info: dict[str, Any]):
         raise
     except Exception as exc:
         _record_failure(folder, stopped, exc)
+
+
+def _write_status(folder: RunFolder, info: dict[str, Any], status: str, exc: BaseException | None = None) -> None:
+    """run.json with ``status`` and, for a failure, the error ``exc``."""
+    info["status"] = status
+    if exc is not None:
+        info["error"] = f"{type(exc).__name__}: {exc}"
+    write_json_atomic(folder.info, info)
 
 
 def resume_run(out: str | os.PathLike, *, quiet: bool = False, log: Callable[[str], None] | None = None,
@@ -502,10 +507,8 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
 
     def stopped(status: str, exc: BaseException | None = None) -> None:
         progress.close()
-        info.update(status=status, wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
-        if exc is not None:
-            info["error"] = f"{type(exc).__name__}: {exc}"
-        write_json_atomic(folder.info, info)
+        info.update(wall_time_s=wall(), steps=sim.steps, time_tP=sim.time / units.T_P)
+        _write_status(folder, info, status, exc)
 
     try:
         try:
