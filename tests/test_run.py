@@ -72,7 +72,7 @@ def test_snapshot_times_end_exactly_at_t_end():
     (["--x", "1", "--vinf", "-1"], "vinf"),
     (["--x", "1", "--separation", "1.2"], "inside contact"),
     (["--x", "1", "--particles", "300"], "fewer than N_SPH"),
-    (["--x", "1", "--particles", "300", "--mass-ratio", "1e-17"], "no particle number does"),
+    (["--x", "1", "--particles", "300", "--mass-ratio", "1e-17"], "no particle number up to"),
     (["--x", "1", "--snapshot-every", "1e-9"], "at most 10000 are allowed"),
     ([], "give --x"),
     (["--config", "{toml}"], "give --x"),  # a file without x: x is not its default 1
@@ -298,7 +298,7 @@ def test_ctrl_c_or_sigterm_writes_a_checkpoint_and_resume_finishes_identically(l
     _wait_for(RunFolder(out).snapshot(3), proc)
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + signum, err  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
     assert f"protoimpact run --resume {out}" in err
     folder = RunFolder(out)
     info = folder.read_info()
@@ -486,3 +486,17 @@ def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_p
     folder = RunFolder(tmp_path / "run")
     assert folder.read_info()["status"] == "interrupted"
     assert folder.checkpoint.exists()
+
+
+def test_the_snapshots_of_a_run_that_ends_before_contact_are_not_yet_collided(reference_run, capsys):
+    """0 … 0.3 t_P of an x = 0.8 encounter: the bodies approach from 5 R_t to about 3.5 R_t.  The
+    outcome rules called this a 'multiple impact' (the impactor is an aggregate on a merging orbit)."""
+    from protoimpact.analysis import analyze_file
+
+    for path in reference_run.snapshot_files():
+        result = analyze_file(path)
+        big = result["aggregates"][0]
+        assert result["outcome"] == "not yet collided", path.name
+        assert big["n_i"] == 57 and not big["moving_away"] and abs(big["e"] - 1.0) < 1e-3
+    assert main(["analyze", str(reference_run.snapshot(0))]) == 0
+    assert "outcome: not yet collided" in capsys.readouterr().out
