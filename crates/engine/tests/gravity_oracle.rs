@@ -67,3 +67,49 @@ fn error_decreases_with_opening_angle() {
     let (e_small, ..) = errors(&mut p, 0.3);
     assert!(e_small < e_big / 3.0, "theta 0.3: {e_small:.3e}, 0.8: {e_big:.3e}");
 }
+
+/// The split as the simulation evaluates it — the near field over the SPH neighbour lists
+/// (`sph::forces`) plus the far field from the tree — against direct summation of the whole
+/// softened force, on 2,000 of the 21,200 particles of two touching spheres with h for 32
+/// within 2h (the runs' convention, whose smaller h lets the tree accept closer cells than
+/// the tests above): the same ≤ 1e-3 rms bound.
+#[test]
+fn near_plus_far_matches_direct_whole() {
+    use protoimpact_engine::gravity::direct::direct_at;
+    use protoimpact_engine::{evaluate, Fields, NeighbourCount, Polytrope, Timers};
+    let mut p = sample::two_spheres(21_200, 32.0, 2.0, 13);
+    let mut params = Params::default();
+    params.sph.count = NeighbourCount::Within2H;
+    let (mut f, mut t) = (Fields::default(), Timers::default());
+    evaluate(&mut p, None, &params, &Polytrope::new(0.5, 4.0).unwrap(), &mut f, &mut t).unwrap();
+    let sample: Vec<usize> = (0..p.len()).step_by(p.len() / 2000).collect();
+    let (ad, _) = direct_at(&p.pos, &p.mass, &p.h, 1.0, Part::Whole, &sample);
+    let (mut s2, mut near2, mut all2) = (0.0, 0.0, 0.0);
+    for (&i, a) in sample.iter().zip(&ad) {
+        let e = common::norm(&common::sub(&f.acc_grav(i), a)) / common::norm(a);
+        s2 += e * e;
+        near2 += common::norm(&f.acc_near[i]).powi(2);
+        all2 += common::norm(a).powi(2);
+    }
+    let rms = (s2 / sample.len() as f64).sqrt();
+    println!("near + far vs direct: rms relative force error {rms:.3e}; the near field is {:.2e} of the whole (rms)", (near2 / all2).sqrt());
+    assert!(near2 > 0.0, "the near field was not evaluated");
+    assert!(rms <= 1e-3, "rms relative force error {rms:.3e} > 1e-3");
+}
+
+/// The far part alone, tree against direct summation of the same M² law.
+#[test]
+fn far_part_matches_direct_far() {
+    let mut p = sample::clustered_particles(8000, 17);
+    let (order, keys) = morton_order(&p.pos);
+    p.permute(&order);
+    let tp = Params::default().tree;
+    let tree = Tree::build(&p, &keys, tp.leaf_size, tp.group_size);
+    let n = p.len();
+    let (mut at, mut pt, mut ad, mut pd) = (vec![[0.0; 3]; n], vec![0.0; n], vec![[0.0; 3]; n], vec![0.0; n]);
+    tree_gravity(&tree, &p, 1.0, Params::default().gravity.theta, Part::Far, &mut at, &mut pt);
+    direct(&p.pos, &p.mass, &p.h, 1.0, Part::Far, &mut ad, &mut pd);
+    let rms = ((0..n).map(|i| (common::norm(&common::sub(&at[i], &ad[i])) / common::norm(&ad[i])).powi(2)).sum::<f64>() / n as f64).sqrt();
+    println!("far part, clustered 8,000: rms relative force error {rms:.3e}");
+    assert!(rms <= 1e-3, "rms {rms:.3e}");
+}

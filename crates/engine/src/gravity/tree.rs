@@ -49,6 +49,11 @@ impl Scratch {
     }
 }
 
+thread_local! {
+    /// Per-thread interaction lists, kept across evaluations.
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 /// Tree gravity (the `part` of the softened force, `gravity` module notes) for particles in
 /// tree order.  Returns the interaction counts.
 pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, part: Part, acc: &mut [Vec3], pot: &mut [f64]) -> GravityStats {
@@ -59,7 +64,8 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, part: Part, 
         .groups
         .par_iter()
         .zip(acc_chunks.into_par_iter().zip(pot_chunks.into_par_iter()))
-        .map_init(Scratch::default, |s, (&gi, (acc_g, pot_g))| {
+        .map(|(&gi, (acc_g, pot_g))| SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
             let gn = &tree.nodes[gi as usize];
             s.clear();
             let mut i = 0;
@@ -97,7 +103,7 @@ pub fn tree_gravity(tree: &Tree, p: &Particles, g: f64, theta: f64, part: Part, 
                 pot_g[local] = g * phi;
             }
             (s.cx.len() * gn.count as usize, s.px.len() * gn.count as usize)
-        })
+        }))
         .collect();
     let net = remove_net_force(&p.mass, acc);
     let n = p.len() as f64;
