@@ -15,7 +15,7 @@
 
 use crate::error::{EngineError, Result};
 use crate::kernel::{self, W_NORM};
-use crate::particles::Particles;
+use crate::particles::{Particles, Vec3};
 use crate::simd::{f64x8, load, Real, LANES};
 use crate::tree::{box_box_dist2, split_by_lengths, Node, Tree};
 use rayon::prelude::*;
@@ -107,8 +107,7 @@ impl NeighbourLists {
 }
 
 /// Positions, h and masses of candidate particles, one array each (SIMD loads), padded
-/// to a multiple of `LANES` with far-away massless entries that match nothing.  The
-/// arrays only grow; `len` entries are in use.
+/// to a multiple of `LANES` with far-away massless entries that match nothing.
 #[derive(Default)]
 struct Candidates {
     x: Vec<f64>,
@@ -117,44 +116,45 @@ struct Candidates {
     h: Vec<f64>,
     m: Vec<f64>,
     idx: Vec<u32>,
-    len: usize,
 }
 
 impl Candidates {
-    /// Makes room for `capacity` entries and the padding, keeping the entries in use.
-    fn grow(&mut self, capacity: usize) {
-        let cap = capacity + LANES;
-        if self.x.len() < cap {
-            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.h, &mut self.m] {
-                v.resize(cap, 0.0);
-            }
-            self.idx.resize(cap, 0);
+    fn clear(&mut self) {
+        for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.h, &mut self.m] {
+            v.clear();
         }
+        self.idx.clear();
     }
-    #[inline(always)]
-    fn put(&mut self, x: f64, y: f64, z: f64, h: f64, m: f64, idx: u32) {
-        let i = self.len;
-        self.x[i] = x;
-        self.y[i] = y;
-        self.z[i] = z;
-        self.h[i] = h;
-        self.m[i] = m;
-        self.idx[i] = idx;
-        self.len += 1;
+    /// Appends particles `range` (contiguous in tree order: a leaf).
+    fn extend_from(&mut self, p: &Particles, range: std::ops::Range<usize>) {
+        let pos = &p.pos[range.clone()];
+        self.x.extend(pos.iter().map(|x| x[0]));
+        self.y.extend(pos.iter().map(|x| x[1]));
+        self.z.extend(pos.iter().map(|x| x[2]));
+        self.h.extend_from_slice(&p.h[range.clone()]);
+        self.m.extend_from_slice(&p.mass[range.clone()]);
+        self.idx.extend(range.map(|k| k as u32));
     }
     fn pad(&mut self) {
-        while self.len % LANES != 0 {
-            self.put(f64::INFINITY, 0.0, 0.0, 1.0, 0.0, u32::MAX);
+        let n = self.x.len().next_multiple_of(LANES);
+        self.x.resize(n, f64::INFINITY);
+        for v in [&mut self.y, &mut self.z, &mut self.m] {
+            v.resize(n, 0.0);
         }
+        self.h.resize(n, 1.0);
+        self.idx.resize(n, u32::MAX);
     }
     fn len(&self) -> usize {
-        self.len
+        self.x.len()
     }
 }
 
 /// The search filters a group's leaves for each of its subtrees of at most this many
 /// particles (or leaves) before testing their particles one by one.
 const SUBGROUP: usize = 16;
+
+/// A particle with h above this many times the smallest h of its subgroup is searched alone.
+const WIDE: f64 = 2.0;
 
 /// The leaves within reach of a group: their particle ranges, boxes and largest h, one
 /// array each (SIMD loads), padded to a multiple of `LANES` with boxes that reach nothing.
@@ -195,6 +195,7 @@ impl Leaves {
 struct Scratch {
     leaves: Leaves,
     sub: Candidates,
+    own: Candidates,
 }
 
 thread_local! {
@@ -220,15 +221,12 @@ fn gather_group_leaves(tree: &Tree, gn: &Node, count_factor: f64, out: &mut Leav
     out.pad();
 }
 
-/// The particles of the group's leaves within reach of the box of `node` (a subgroup).
-fn subgroup_candidates(node: &Node, leaves: &Leaves, p: &Particles, count_factor: f64, out: &mut Candidates) {
+/// The particles of the group's leaves within reach of the box [lo, hi] holding particles of
+/// smoothing length up to `h_max` (a subgroup, or one particle).
+fn candidates_in_reach(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Particles, count_factor: f64, out: &mut Candidates) {
     let c = f64x8::splat;
-    let (lo, hi) = (node.bmin, node.bmax);
-    let (h_s, cf) = (c(node.h_max), c(count_factor));
-    let mut total = 0usize;
-    let mut passing = [0u32; 64];
-    let mut n_pass = 0usize;
-    out.len = 0;
+    let (h_s, cf) = (c(h_max), c(count_factor));
+    out.clear();
     for b in (0..leaves.h.len()).step_by(LANES) {
         let r = b..b + LANES;
         // box–box distance per axis
@@ -239,31 +237,38 @@ fn subgroup_candidates(node: &Node, leaves: &Leaves, p: &Particles, count_factor
         while bits != 0 {
             let l = b + bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            if n_pass == passing.len() {
-                copy_leaves(&passing, leaves, p, &mut total, out);
-                n_pass = 0;
-            }
-            passing[n_pass] = l as u32;
-            n_pass += 1;
+            let start = leaves.start[l] as usize;
+            out.extend_from(p, start..start + leaves.count[l] as usize);
         }
     }
-    copy_leaves(&passing[..n_pass], leaves, p, &mut total, out);
     out.pad();
 }
 
-/// Appends the particles of the leaves `which` to `out`.
-fn copy_leaves(which: &[u32], leaves: &Leaves, p: &Particles, total: &mut usize, out: &mut Candidates) {
-    let more: usize = which.iter().map(|&l| leaves.count[l as usize] as usize).sum();
-    *total += more;
-    out.grow(*total);
-    for &l in which {
-        let start = leaves.start[l as usize] as usize;
-        for k in start..start + leaves.count[l as usize] as usize {
-            let x = p.pos[k];
-            out.put(x[0], x[1], x[2], p.h[k], p.mass[k], k as u32);
+/// For each 8-bit mask, the set lanes first (in order), then the others.
+const COMPRESS: [[u8; LANES]; 256] = {
+    let mut t = [[0u8; LANES]; 256];
+    let mut m = 0;
+    while m < 256 {
+        let (mut n, mut l) = (0, 0);
+        while l < LANES {
+            if m & (1 << l) != 0 {
+                t[m][n] = l as u8;
+                n += 1;
+            }
+            l += 1;
         }
+        let mut l = 0;
+        while l < LANES {
+            if m & (1 << l) == 0 {
+                t[m][n] = l as u8;
+                n += 1;
+            }
+            l += 1;
+        }
+        m += 1;
     }
-}
+    t
+};
 
 /// What one particle's search found.
 struct Found {
@@ -307,15 +312,16 @@ fn search_particle(j: usize, p: &Particles, cand: &Candidates, count_factor: f64
         let inv_h = hjk.recip();
         let q = r2.sqrt() * inv_h;
         rho += load(&cand.m[r]) * kernel::w_shape(q) * inv_h * inv_h * inv_h;
-        let mut bits = listed;
-        while bits != 0 {
-            let l = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let k = cand.idx[b + l];
-            if k as usize != j {
-                lists.indices.push(k);
-            }
-        }
+        // append the listed lanes' indices without a branch per lane: all eight are written,
+        // in the order `COMPRESS` gives for the mask, and the length advances by the count
+        let at = lists.indices.len();
+        let order = &COMPRESS[listed as usize];
+        lists.indices.extend(order.iter().map(|&l| cand.idx[b + l as usize]));
+        lists.indices.truncate(at + listed.count_ones() as usize);
+    }
+    // j found itself exactly once (distance 0): take it out
+    if let Some(at) = lists.indices[before..].iter().position(|&k| k as usize == j) {
+        lists.indices.swap_remove(before + at);
     }
     let len = lists.indices.len() - before;
     while (lists.indices.len() - before) % LANES != 0 {
@@ -363,7 +369,7 @@ pub fn build(
             let stored_before = stored.load(Ordering::Relaxed);
             let mut listed = 0usize;
             SCRATCH.with(|s| {
-                let Scratch { leaves, sub: sub_cand } = &mut *s.borrow_mut();
+                let Scratch { leaves, sub: sub_cand, own: own_cand } = &mut *s.borrow_mut();
                 gather_group_leaves(tree, gn, count_factor, leaves);
                 let end = gn.next as usize;
                 let mut i = g as usize;
@@ -373,9 +379,21 @@ pub fn build(
                         i += 1;
                         continue;
                     }
-                    subgroup_candidates(sub, leaves, p, count_factor, sub_cand);
+                    // a particle whose h is far above the subgroup's smallest (debris that falls
+                    // back among dense particles) would widen the subgroup's reach for all: it
+                    // is searched on its own
+                    let h_min = sub.range().map(|j| p.h[j]).fold(f64::INFINITY, f64::min);
+                    let wide = WIDE * h_min;
+                    let h_reg = sub.range().map(|j| p.h[j]).filter(|&h| h <= wide).fold(0.0, f64::max);
+                    candidates_in_reach(sub.bmin, sub.bmax, h_reg, leaves, p, count_factor, sub_cand);
                     for j in sub.range() {
-                        let found = search_particle(j, p, sub_cand, count_factor, out);
+                        let cand = if p.h[j] > wide {
+                            candidates_in_reach(p.pos[j], p.pos[j], p.h[j], leaves, p, count_factor, own_cand);
+                            &*own_cand
+                        } else {
+                            &*sub_cand
+                        };
+                        let found = search_particle(j, p, cand, count_factor, out);
                         let local = j - gn.start as usize;
                         rho_g[local] = found.rho;
                         ns_g[local] = found.n_sph;
