@@ -1,6 +1,7 @@
 """The `protoimpact` command: version, help, the benchmark's JSON, and Ctrl-C."""
 
 import json
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -161,3 +162,36 @@ def test_bench_analysis_json(tmp_path, capsys):
     row = json.loads(path.read_text())["analysis"][0]
     assert row["N"] == 3000 and row["analysis_s"] > 0 and row["central"] > 2000
     assert "analysis s" in capsys.readouterr().out
+
+
+def test_bench_collision_json_has_the_agreed_keys(tmp_path, capsys):
+    """`protoimpact bench --collision`: one whole (here tiny) collision, timed, with the keys the
+    time-to-solution measurements use."""
+    path = tmp_path / "collision.json"
+    assert main(["bench", "--collision", "--particles", "700", "--t-end", "0.05", "--json", str(path), "--quiet"]) == 0
+    row = json.loads(path.read_text())["collision"]
+    for key in ("wall_s", "steps", "gravity_steps", "t_end_tP", "N", "threads", "phases", "momentum_drift",
+                "angular_momentum_drift", "peak_rss_mib"):
+        assert key in row, key
+    assert row["N"] == 700 and row["t_end_tP"] == 0.05 and row["steps"] >= row["gravity_steps"] >= 1
+    assert set(row["phases"]) == {"tree", "neighbours", "eos", "hydro", "gravity", "integrate"}
+    assert 0 < sum(row["phases"].values()) <= row["wall_s"]
+    # total momentum is conserved to round-off (antisymmetric pairs, the tree's net force removed)
+    assert row["momentum_drift"] < 1e-12
+    assert "hydro steps" in capsys.readouterr().out
+
+
+def test_engine_race_runs_both_interpreters_on_one_state(tmp_path):
+    """scripts/engine_race.py: the initial conditions made once, then integrated by each given
+    interpreter in turn (here the same one twice: the same state gives the same steps)."""
+    script = Path(__file__).resolve().parent.parent / "scripts" / "engine_race.py"
+    ic, out = tmp_path / "ic.npz", tmp_path / "race.json"
+    run = lambda *a: subprocess.run([sys.executable, str(script), *a], capture_output=True, text=True, timeout=600)
+    made = run("prepare", "--particles", "700", "--out", str(ic))
+    assert made.returncode == 0, made.stderr
+    raced = run("race", str(ic), "--t-end", "0.03", "--python", sys.executable, "--python", sys.executable,
+                "--json", str(out))
+    assert raced.returncode == 0, raced.stderr
+    runs = json.loads(out.read_text())["runs"]
+    assert len(runs) == 2 and runs[0]["steps"] == runs[1]["steps"] > 0
+    assert runs[0]["momentum_drift"] == runs[1]["momentum_drift"]  # bit for bit, same thread count
