@@ -153,26 +153,16 @@ fn first_non_finite(v: &[Vec3]) -> Option<usize> {
     v.par_iter().position_first(|a| !a.iter().all(|x| x.is_finite()))
 }
 
-/// Computes every field of `Fields` for the particles as they are (h is not updated):
-/// the hydro pass and the far field.  `vel_visc` is the velocity the viscosity sees
-/// (the particles' own when None).  Sorts the particles into tree order first.
-pub fn evaluate(
-    p: &mut Particles,
-    vel_visc: Option<&mut Vec<Vec3>>,
-    params: &Params,
-    eos: &dyn Eos,
-    f: &mut Fields,
-    timers: &mut Timers,
-) -> Result<GravityStats> {
+/// Computes every field of `Fields` for the particles as they are (h is not updated), with
+/// the particles' own velocities for the viscosity: the hydro pass and the far field.  Sorts
+/// the particles into tree order first.
+pub fn evaluate(p: &mut Particles, params: &Params, eos: &dyn Eos, f: &mut Fields, timers: &mut Timers) -> Result<GravityStats> {
     if f.rho.len() != p.len() {
         *f = Fields::zeros(p.len());
     }
     let mut ws = Workspace::default();
-    let mut none = Vec::new();
-    let v = vel_visc.unwrap_or(&mut none);
-    timed(&mut timers.tree, || sort_and_build(p, &mut [v], params, &mut ws));
-    let vel: &[Vec3] = if v.len() == p.len() { v } else { &p.vel };
-    hydro_pass(p, vel, params, eos, f, &mut ws, timers)?;
+    timed(&mut timers.tree, || sort_and_build(p, &mut [], params, &mut ws));
+    hydro_pass(p, &p.vel, params, eos, f, &mut ws, timers)?;
     if params.gravity.enabled {
         Ok(gravity_pass(p, &ws.tree, params, &mut f.acc_far, &mut f.potential, timers))
     } else {

@@ -147,8 +147,8 @@ fn viscosity_never_adds_energy() {
     let mut t = Timers::default();
     let mut pa = parts.clone();
     let mut pb = parts;
-    evaluate(&mut pa, None, &with, &eos, &mut fa, &mut t).unwrap();
-    evaluate(&mut pb, None, &without, &eos, &mut fb, &mut t).unwrap();
+    evaluate(&mut pa, &with, &eos, &mut fa, &mut t).unwrap();
+    evaluate(&mut pb, &without, &eos, &mut fb, &mut t).unwrap();
     let (mut power, mut scale) = (0.0, 0.0);
     for i in 0..pa.len() {
         for d in 0..3 {
