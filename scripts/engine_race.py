@@ -3,9 +3,10 @@
     # the initial conditions, made once with the installed protoimpact (bodies from its cache)
     python scripts/engine_race.py prepare --x 0.7 --particles 21200 --out /tmp/ic-21200.npz
 
-    # alternate the interpreters of two virtual environments (e.g. one with v0.1.0 installed)
+    # alternate the interpreters of two virtual environments (e.g. one with v0.1.0 installed),
+    # optionally with engine parameters overridden per run
     python scripts/engine_race.py race /tmp/ic-21200.npz --t-end 14.3 --rounds 1 \\
-        --python /work/venv-ref/bin/python --python /work/venv/bin/python --json race-21200.json
+        --python /work/venv-ref/bin/python,courant=0.3 --python /work/venv/bin/python --json race-21200.json
 
 Each run is a fresh process of the given interpreter that loads
 python/protoimpact/collision_bench.py of this checkout by path and integrates the saved
@@ -29,10 +30,23 @@ import importlib.util, json, sys
 spec = importlib.util.spec_from_file_location("collision_bench", sys.argv[1])
 cb = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(cb)
-row = cb.run(cb.load_initial_conditions(sys.argv[2]), float(sys.argv[3]))
+ic = cb.load_initial_conditions(sys.argv[2])
+ic["params"].update(json.loads(sys.argv[4]))
+row = cb.run(ic, float(sys.argv[3]))
 row["python"] = sys.executable
+row["overrides"] = json.loads(sys.argv[4])
 print(json.dumps(row))
 """
+
+
+def interpreter(text: str) -> tuple[str, dict]:
+    """`PYTHON[,key=value…]`: an interpreter and engine parameters that override the file's."""
+    path, *pairs = text.split(",")
+    overrides = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        overrides[key] = json.loads(value) if value[:1].isdigit() or value[:1] in "-[{" else value
+    return path, overrides
 
 
 def prepare(args: argparse.Namespace) -> None:
@@ -49,23 +63,23 @@ def prepare(args: argparse.Namespace) -> None:
 def race(args: argparse.Namespace) -> None:
     rows = []
     for r in range(args.rounds):
-        for py in args.python:
-            out = subprocess.run([py, "-c", CHILD, str(BENCH), args.ic, str(args.t_end)], capture_output=True,
-                                 text=True, cwd="/")
+        for spec in args.python:
+            py, overrides = interpreter(spec)
+            out = subprocess.run([py, "-c", CHILD, str(BENCH), args.ic, str(args.t_end), json.dumps(overrides)],
+                                 capture_output=True, text=True, cwd="/")
             if out.returncode != 0:
                 sys.exit(f"{py} failed:\n{out.stderr[-3000:]}")
             row = json.loads(out.stdout.strip().splitlines()[-1])
-            row["round"] = r
+            row["round"], row["label"] = r, spec
             rows.append(row)
-            print(f"round {r} {py}: engine {row['engine_version']}, {row['wall_s']:.1f} s, {row['steps']} steps, "
+            print(f"round {r} {spec}: engine {row['engine_version']}, {row['wall_s']:.1f} s, {row['steps']} steps, "
                   f"{row['ms_per_step']:.2f} ms/step, momentum drift {row['momentum_drift']:.2e}, "
                   f"L_z drift {row['angular_momentum_drift']:.2e}, phases "
                   + ", ".join(f"{k} {v:.1f}" for k, v in row["phases"].items()), flush=True)
-    by_py = {py: [r["wall_s"] for r in rows if r["python"] == py or r["python"].endswith(py)] for py in args.python}
-    means = {py: sum(v) / len(v) for py, v in by_py.items() if v}
-    if len(means) == 2:
-        (a, ta), (b, tb) = means.items()
-        print(f"mean wall time {ta:.1f} s ({a}) / {tb:.1f} s ({b}) = {ta / tb:.2f}")
+    means = {spec: sum(r["wall_s"] for r in rows if r["label"] == spec) / args.rounds for spec in args.python}
+    first, base = next(iter(means.items()))
+    for spec, t in means.items():
+        print(f"mean wall time {t:.1f} s: {spec}" + ("" if spec == first else f"; {first} takes {base / t:.2f} times as long"))
     if args.json:
         Path(args.json).write_text(json.dumps({"t_end_tP": args.t_end, "runs": rows}, indent=2) + "\n")
 
@@ -83,7 +97,9 @@ def main() -> None:
     b.add_argument("ic")
     b.add_argument("--t-end", type=float, default=14.3, help="t_P")
     b.add_argument("--rounds", type=int, default=1)
-    b.add_argument("--python", action="append", required=True, help="an interpreter (give two)")
+    b.add_argument("--python", action="append", required=True,
+                   help="an interpreter, optionally with engine parameters that override the file's: "
+                        "PYTHON[,key=value…] (repeatable; the first is the reference of the ratios)")
     b.add_argument("--json")
     b.set_defaults(func=race)
     args = p.parse_args()
