@@ -12,6 +12,9 @@ reported as far as it got):
                                                                  # the same cases, eq. 5 "within h"
     protoimpact sweep --x 0.5 --particles N --out sweeps/resolution-N   (N = 2120, 21200, 212000)
     protoimpact sweep --x 0.5 --particles 2120 --seed S --out sweeps/seed-2120-sS   (S = 1, 2, 3, 4)
+    protoimpact sweep --x 0.05,0.5,0.6,0.7,1.35,1.75,2.5 --particles 21200 --out sweeps/current-cases
+    protoimpact sweep --x 0.5 --particles 21200 --seed S --out sweeps/current-seed-sS   (S = 1, 2)
+                                                                 # the cases again with this engine
 
 1. collect (protoimpact.reproduction.collect): from the sweep folders that exist, the small
    result files are written to docs/reproduction/ (JSON, CSV, figures) — these are committed,
@@ -53,11 +56,15 @@ def main() -> None:
                     default=sorted((ROOT / "sweeps").glob("resolution-*")), help="sweep folders of the resolution study")
     ap.add_argument("--seeds", nargs="*", type=Path, default=sorted((ROOT / "sweeps").glob("seed-*")),
                     help="sweep folders of x = 0.5 with other lattice orientations (--seed)")
+    ap.add_argument("--current", type=Path, default=ROOT / "sweeps" / "current-cases",
+                    help="the Table 2 cases and x = 0.5 run with this version's engine")
+    ap.add_argument("--current-seeds", nargs="*", type=Path, default=sorted((ROOT / "sweeps").glob("current-seed-*")),
+                    help="x = 0.5 with other lattice orientations, run with this version's engine")
     ap.add_argument("--reanalyze", action="store_true",
                     help="first re-run the analysis of every finished run with the current code (stop the sweeps first)")
     args = ap.parse_args()
     reproduction.collect(OUT, sweep=args.sweep, literal=args.literal, resolution=args.resolution, seeds=args.seeds,
-                         reanalyze=args.reanalyze)
+                         current=args.current, current_seeds=args.current_seeds, reanalyze=args.reanalyze)
     DOCUMENT.write_text(render())
     print(DOCUMENT)
 

@@ -191,3 +191,39 @@ def test_table_2_cases_are_collected_from_their_run_folders(tmp_path):
     case = cases["0.70"]
     assert (case["x"], case["particles"], case["count"], case["n_aggregates"]) == (0.7, 21_200, "2h", 1)
     assert case["central"] == {"n": 20498, "n_t": 19975, "n_i": 523} and case["time_tP"] == pytest.approx(14.3)
+
+
+def test_the_current_engine_is_set_beside_0_1_0(tmp_path):
+    """The Table 2 cases run again with this version's engine (a sweep with its Courant factor)
+    are collected from their run folders and shown beside 0.1.0's records, case by case, with
+    the change of each fraction and the run setting they share."""
+    import json
+
+    from protoimpact.reproduction.collect import collect_current_engine
+
+    results = tmp_path / "results"
+    results.mkdir()
+    old = {"redistribution": dict(M_m=0.80, M_b=0.04, M_e=0.03, M_iso=0.13, L_m=0.7, L_b=0.0, L_e=0.0),
+           "outcome": "merging", "aggregates": [{"n": 28, "class": "bounded"}], "steps": 13_801, "wall_time_s": 953.0}
+    (results / "table2.json").write_text(json.dumps({"0.60": old}))
+    sweep = tmp_path / "cases"
+    config = RunConfig(x=0.6, particles=21_200, courant=0.45)
+    summary = dict(outcome="merging", M_m=0.78, M_b=0.01, M_e=0.03, M_iso=0.18, L_m=0.7, L_b=0.0, L_e=0.0,
+                   largest_mass=0.0, wall_time_s=240.0, steps=10_000)
+    _catalogue(sweep, [(config, "x0.6", summary)])
+    run = sweep / "runs" / "x0.6"
+    run.mkdir(parents=True)
+    analysis = {"central": {"n": 20_900, "n_t": 19_980, "n_i": 920}, "isolated": {"n": 216},
+                "aggregates": [{"index": 1, "n": 10, "n_t": 2, "n_i": 8, "a": -40.0, "e": 1.2, "class": "escaping"}],
+                "redistribution": {k: summary[k] for k in ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e")},
+                "outcome": "merging", "time": 89.85}
+    (run / "analysis.json").write_text(json.dumps(analysis))
+    collect_current_engine(results, sweep, [])
+    record = json.loads((results / "table2-v0.2.json").read_text())
+    assert record["config"]["courant"] == 0.45 and list(record["cases"]) == ["0.60"]
+    text = "\n".join(reproduction.current_engine(results))
+    assert "Courant factor C = 0.45, where 0.1.0 took 0.3" in text
+    row = next(line for line in text.splitlines() if line.startswith("| 0.6 |"))
+    assert "0.780 (-0.020)" in row and "0.010 (-0.030)" in row and "0.180 (+0.050)" in row
+    assert "10 escaping (0.1.0: 28 bounded)" in row and "10,000 (13,801)" in row
+    assert "Largest change of a fraction in the cases 0.1.0 ran: 0.050 of M_i" in text

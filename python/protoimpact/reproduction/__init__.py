@@ -11,11 +11,12 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .collect import (collect_cases, collect_resolution, collect_resolution_series, collect_seed_ensemble,
-                      collect_sweep, collect_time_sensitivity)
-from .render import implied_iv_v_boundary, paper_census, paper_statements, render, resolution_series, seed_ensemble
+from .collect import (collect_cases, collect_current_engine, collect_resolution, collect_resolution_series,
+                      collect_seed_ensemble, collect_sweep, collect_time_sensitivity)
+from .render import (current_engine, implied_iv_v_boundary, paper_census, paper_statements, render, resolution_series,
+                     seed_ensemble)
 
-__all__ = ["collect", "render", "paper_census", "paper_statements", "implied_iv_v_boundary", "resolution_series",
+__all__ = ["collect", "render", "paper_census", "paper_statements", "implied_iv_v_boundary", "resolution_series", "current_engine",
            "seed_ensemble"]
 
 
@@ -24,11 +25,14 @@ def _has_catalogue(folder: Path) -> bool:
 
 
 def collect(results: Path, *, sweep: Path, literal: Path, resolution: Sequence[Path] = (), seeds: Sequence[Path] = (),
-            reanalyze: bool = False, log: Callable[[str], None] = print) -> None:
+            current: Path | None = None, current_seeds: Sequence[Path] = (), reanalyze: bool = False,
+            log: Callable[[str], None] = print) -> None:
     """Writes the result files into ``results`` from the sweep folders that exist: ``sweep`` the
     paper preset (Table 2 cases, Figs. 8–10, Table 3), ``literal`` the Table 2 cases counted
     within h, ``resolution`` one folder per particle number at x = 0.5, ``seeds`` x = 0.5 in other
-    lattice orientations.  ``reanalyze``: first re-run every finished run's analysis."""
+    lattice orientations; ``current`` the Table 2 cases and x = 0.5 run with the current engine and
+    ``current_seeds`` x = 0.5 in other orientations with it.  ``reanalyze``: first re-run every
+    finished run's analysis."""
     from ..report import build_report
     from ..sweep.runner import reanalyse
 
@@ -47,6 +51,8 @@ def collect(results: Path, *, sweep: Path, literal: Path, resolution: Sequence[P
     ensemble = [p for p in [*resolution, *seeds] if _has_catalogue(p)]
     if ensemble:
         collect_seed_ensemble(results, ensemble)
+    if current is not None and _has_catalogue(current):
+        collect_current_engine(results, current, [p for p in current_seeds if _has_catalogue(p)])
     found = [p for p in resolution if _has_catalogue(p)]
     if found:
         collect_resolution(results, found)

@@ -25,8 +25,8 @@ from ..run import RunFolder, snapshot_times
 from ..sweep.catalog import Catalog
 
 __all__ = ["collect_cases", "collect_sweep", "collect_time_sensitivity", "collect_resolution",
-           "collect_resolution_series", "collect_seed_ensemble", "EARLIER_ANALYSIS_TP", "SERIES_COLUMNS",
-           "ENSEMBLE_COLUMNS"]
+           "collect_resolution_series", "collect_seed_ensemble", "collect_current_engine", "EARLIER_ANALYSIS_TP",
+           "SERIES_COLUMNS", "ENSEMBLE_COLUMNS", "CURRENT_CASES", "CURRENT_SEEDS"]
 
 
 def _catalogue_rows(sweep: Path, status: str | None = None) -> list[dict]:
@@ -187,15 +187,38 @@ def collect_resolution_series(results: Path, sweeps: list[Path], reanalyze: bool
 ENSEMBLE_COLUMNS = ["particles", "x", "seed", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m"]
 
 
-def collect_seed_ensemble(results: Path, sweeps: list[Path]) -> None:
+def collect_seed_ensemble(results: Path, sweeps: list[Path], name: str = "seed-ensemble.csv") -> None:
     """The x = 0.5 runs with other orientations of the body lattices (``--seed``; one sweep
     folder per seed: protoimpact sweep --x 0.5 --particles N --seed S --out sweeps/seed-N-sS)
     and the resolution runs (seed 0) → ``results``/seed-ensemble.csv: the scatter of one
     resolution's result, against which the resolutions' differences are measured."""
-    rows = _committed_csv(results, "seed-ensemble.csv", ("particles", "x", "seed"))
+    rows = _committed_csv(results, name, ("particles", "x", "seed"))
     for sweep in sweeps:
         for r in _done_runs(sweep, with_folder=False):
             rec = {**r, "seed": json.loads(r["config"])["seed"]}
             rows[_key(rec, ("particles", "x", "seed"))] = rec
     if rows:
-        _write_csv(results, "seed-ensemble.csv", ENSEMBLE_COLUMNS, rows)
+        _write_csv(results, name, ENSEMBLE_COLUMNS, rows)
+
+
+#: The Table 2 cases and the x = 0.5 lattice orientations run again with the engine of this
+#: version (docs/engine.md: gravity steps, the Courant factor), against those of 0.1.0.
+CURRENT_CASES, CURRENT_SEEDS = "table2-v0.2.json", "seed-ensemble-v0.2.csv"
+
+
+def collect_current_engine(results: Path, cases: Path, seeds: list[Path]) -> None:
+    """The Table 2 cases (and x = 0.5) of the sweep ``cases`` and the x = 0.5 runs of ``seeds``,
+    made with the current engine → ``results``/CURRENT_CASES, CURRENT_SEEDS; the run
+    configuration they share (its Courant factor) goes with the cases."""
+    path = results / CURRENT_CASES
+    done = [r for r in _done_runs(cases) if r["particles"] == 21_200]
+    record = json.loads(path.read_text()) if path.exists() else {"cases": {}}
+    for row in done:
+        case = _case_record(json.loads((cases / "runs" / row["folder"] / "analysis.json").read_text()))
+        config = json.loads(row["config"])
+        case.update(x=row["x"], wall_time_s=row["wall_time_s"], steps=row["steps"])
+        record["cases"][f"{row['x']:.2f}"] = case
+        record["config"] = {k: config[k] for k in ("courant", "far_ratio", "far_tolerance", "count", "n_sph", "theta")}
+    record["cases"] = dict(sorted(record["cases"].items(), key=lambda kv: float(kv[0])))
+    write_text_atomic(path, json.dumps(record, indent=1) + "\n")
+    collect_seed_ensemble(results, [cases, *seeds], CURRENT_SEEDS)

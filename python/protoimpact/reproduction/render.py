@@ -20,7 +20,7 @@ from ..sweep.plan import PAPER_X
 from .collect import EARLIER_ANALYSIS_TP
 
 __all__ = ["render", "paper_census", "paper_statements", "implied_iv_v_boundary", "resolution_series",
-           "seed_ensemble"]
+           "seed_ensemble", "current_engine"]
 
 
 def seed_ensemble(results: Path) -> list[str]:
@@ -75,6 +75,54 @@ def _table2_rows(central, rows, case) -> list[str]:
                if o else "| | | | |")
         lines.append(f"| {k + 1} | {pc} | {oc2} |")
     return lines
+
+
+def current_engine(results: Path) -> list[str]:
+    """The Table 2 cases and the x = 0.5 orientations run again with the current engine, beside
+    0.1.0's (table2.json, seed-ensemble.csv): what moved."""
+    path = results / "table2-v0.2.json"
+    if not path.exists():
+        return []
+    current = json.loads(path.read_text())
+    old = _load(results, "table2.json")
+    cfg = current["config"]
+    keys = ("M_m", "M_b", "M_e", "M_iso")
+    lines = ["## The engine of 0.2 against 0.1.0", "",
+             f"The Table 2 cases run again with this version's engine (docs/engine.md: the far field of gravity on "
+             f"steps of up to {cfg['far_ratio']} hydro steps, rms change ≤ {cfg['far_tolerance']:g} per step; "
+             f"Courant factor C = {cfg['courant']:g}, where 0.1.0 took 0.3), everything else as before "
+             f"(N_SPH = {cfg['n_sph']:g} within {cfg['count']}, θ = {cfg['theta']:g}).  Fractions of M_i; in brackets "
+             "the change from 0.1.0's run of the same case.", "",
+             "| x | outcome | M_m | M_b | M_e | isolated | largest aggregate: n, class | steps | wall |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    worst = 0.0
+    for key, case in current["cases"].items():
+        r, before = case["redistribution"], old.get(key)
+        a = case["aggregates"][0] if case["aggregates"] else None
+        if before:
+            b = before["redistribution"]
+            worst = max(worst, *(abs(r[k] - b[k]) for k in keys))
+            same = "" if before["outcome"] == case["outcome"] else f" (0.1.0: {before['outcome']})"
+            cells = [f"{r[k]:.3f} ({r[k] - b[k]:+.3f})" for k in keys]
+            b_big = before["aggregates"][0] if before["aggregates"] else None
+            big = (f"{a['n']} {a['class']}" if a else "none") + (f" (0.1.0: {b_big['n']} {b_big['class']})" if b_big else "")
+            timing = f"{case['steps']:,} ({before['steps']:,}) | {case['wall_time_s'] / 60:.1f} min ({before['wall_time_s'] / 60:.1f})"
+        else:
+            same, cells, big = "", [f"{r[k]:.3f}" for k in keys], f"{a['n']} {a['class']}" if a else "none"
+            timing = f"{case['steps']:,} | {case['wall_time_s'] / 60:.1f} min"
+        lines.append(f"| {float(key):g} | {case['outcome']}{same} | " + " | ".join(cells) + f" | {big} | {timing} |")
+    lines += ["", f"Largest change of a fraction in the cases 0.1.0 ran: {worst:.3f} of M_i.  Steps and wall time in "
+              "brackets: 0.1.0's, on the machine of its sweep (the side-by-side timing on one machine is in "
+              "docs/engine.md)."]
+    seeds = results / "seed-ensemble-v0.2.csv"
+    if seeds.exists():
+        rows = [r for r in csv.DictReader(seeds.open()) if abs(float(r["x"]) - 0.5) < 1e-9]
+        if len(rows) >= 2:
+            v = [float(r["M_m"]) for r in rows]
+            lines += ["", f"x = 0.5 in {len(rows)} lattice orientations with this engine: M_m = {statistics.mean(v):.3f} ± "
+                      f"{statistics.stdev(v):.3f} (" + ", ".join(f"seed {r['seed']}: {float(r['M_m']):.3f}" for r in
+                                                                 sorted(rows, key=lambda r: int(r["seed"]))) + ")."]
+    return lines + [""]
 
 
 def _case_summary(case: dict, aggregates: int = 0) -> str:
@@ -330,6 +378,7 @@ def render(results: Path) -> str:
     ours = _load(results, "table2.json")
     literal = _load(results, "table2-count-h.json")
     lines += ["## At a glance", ""] + _at_a_glance(ours)
+    lines += current_engine(results)
     lines += ["## Table 2 — the six cases (21,200 particles, γ = 4, M_i/M_t = 0.06, v∞ = 0, t = 14.3 t_P)", "",
               "Ours: default settings (N_SPH = 32 counted within 2h).  The paper tabulates |a|; ours is signed "
               "(a < 0 for a hyperbola).  Below each table, the same case with "
