@@ -15,7 +15,7 @@ LAYERS = (
     ("generic helpers", {"__init__", "_core", "files", "stopping", "state_file"}),
     ("units/polytrope", {"units", "polytrope", "paper"}),
     ("engine", {"engine"}),
-    ("bodies/encounter/config", {"bodies", "encounter", "config"}),
+    ("bodies/encounter/config", {"bodies", "encounter", "config", "scaling_laws"}),
     ("snapshot", {"snapshot"}),
     ("run", {"run"}),
     ("analysis", {"analysis", "crosssection"}),
