@@ -261,8 +261,8 @@ def _grid_values(value, name: str) -> tuple[float, ...]:
 
 
 def sweep_spec_from_args(args: argparse.Namespace):
-    from .config import RunConfig, from_dict, read_toml
-    from .sweep.plan import GRID_KEYS, PRESETS, SweepSpec, parse_values
+    from .config import ConfigError, RunConfig, from_dict, read_toml
+    from .sweep.plan import GRID_KEYS, PRESETS, SPEC_KEYS, SweepSpec, parse_values
 
     settings: dict = {}
     if args.preset:
@@ -276,14 +276,17 @@ def sweep_spec_from_args(args: argparse.Namespace):
         text = getattr(args, "grid_" + key)
         if text is not None:
             settings[key] = parse_values(text, "--" + key.replace("_", "-"))
-    for key in ("refine_depth", "refine_tolerance"):
+    for key in SPEC_KEYS:
         if getattr(args, key) is not None:
             settings[key] = getattr(args, key)
     grid = {key: _grid_values(settings.pop(key), f"{args.config or 'sweep options'}: {key}")
             for key in GRID_KEYS if key in settings}
-    refine = {k: settings.pop(k) for k in ("refine_depth", "refine_tolerance") if k in settings}
+    own = {k: settings.pop(k) for k in SPEC_KEYS if k in settings}
+    if own.get("target_particles") and "particles" in settings:
+        raise ConfigError("particles and target_particles exclude each other: with target_particles each run's "
+                          "particle number follows from its M_i/M_t")
     base = from_dict({**RunConfig().to_dict(), **settings}, args.config or "sweep options")
-    return SweepSpec(base=base, **grid, **refine)
+    return SweepSpec(base=base, **grid, **own)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -443,11 +446,22 @@ def build_parser() -> argparse.ArgumentParser:
     for key, (kind, text) in RUN_FLAGS.items():
         if key not in SWEEP_GRID_FLAGS:
             sw.add_argument("--" + key.replace("_", "-"), dest=key, type=kind, default=None, help=text)
-    sw.add_argument("--config", metavar="TOML", help="sweep file: run options, grid lists, refine_depth, refine_tolerance")
-    sw.add_argument("--preset", choices=["quick", "paper"], help="quick: 2,120 particles, 11 x values, ≤ 15 min on 2 cores; "
-                                                                 "paper: 21,200 particles, x = 0.1 … 2.0 every 0.05 plus 0.05, 2.5 (issue 6)")
+    sw.add_argument("--config", metavar="TOML", help="sweep file: run options, grid lists, refine_depth, refine_tolerance, "
+                    "target_particles, start_factor")
+    from .sweep.plan import PRESETS
+
+    sw.add_argument("--preset", choices=list(PRESETS),
+                    help="quick: 2,120 particles, 11 x values, ≤ 15 min on 2 cores; paper: 21,200 particles, x = 0.1 … "
+                         "2.0 every 0.05 plus 0.05, 2.5; map-q, map-vinf, map-gamma: a plane of the outcome map "
+                         "(docs/maps.md) at 2,120 particles (--target-particles 20000: 21,200)")
     sw.add_argument("--refine-depth", type=int, default=None, help="bisection levels at phase boundaries (default 0)")
     sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
+    sw.add_argument("--target-particles", type=int, default=None,
+                    help="N_t: each run gets N = N_t (1 + M_i/M_t) particles, the particle mass of N_t target "
+                         "particles (raised where the impactor would have fewer than N_SPH); excludes --particles")
+    sw.add_argument("--start-factor", type=float, default=None,
+                    help="start each run at least this many r_min apart (t_end lengthened by the extra approach; "
+                         "0: always at --separation)")
     sw.add_argument("--out", metavar="DIR", required=True, help="sweep folder (created, or resumed if it is this sweep's)")
     sw.add_argument("--workers", type=_process_count, default=None, help="local processes (default: cores / threads)")
     sw.add_argument("--threads", type=_process_count, default=None,

@@ -22,7 +22,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 from .polytrope import validate_gamma
 
 __all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError", "MAX_PARTICLES", "MAX_SNAPSHOTS",
-           "MAX_SEPARATION"]
+           "MAX_SEPARATION", "particle_split", "minimum_particles"]
 
 
 #: More snapshots than this is a mistake (the paper writes 15; 10,000 of 2,120 particles are 2 GB).
@@ -41,6 +41,29 @@ MAX_SEPARATION = 10_000.0
 
 #: Keys that 0.1.0 configurations do not have (see RunConfig.digest).
 ADDED_SINCE_0_1 = ("far_ratio", "far_tolerance")
+
+
+def particle_split(n: int, mass_ratio: float) -> tuple[int, int]:
+    """(N_t, N_i) of N equal-mass particles: N_t = round(N M_t / (M_t + M_i)), N_i = N − N_t (SPEC §2)."""
+    n_t = int(round(n / (1.0 + mass_ratio)))
+    return n_t, n - n_t
+
+
+def minimum_particles(mass_ratio: float, n_sph: float) -> int | None:
+    """The smallest N that gives the impactor N_SPH particles (N_i ≈ N q/(1+q)), or None when
+    the mass ratio is too small for any N a float can split (1 + q rounds to 1)."""
+    q = mass_ratio
+
+    def enough(n: int) -> bool:  # N_i(N) never decreases with N: bisect
+        return particle_split(n, q)[1] >= n_sph
+
+    low, high = 0, int((n_sph + 1.0) * (1.0 + q) / q) + 2
+    if not enough(high):
+        return None
+    while high - low > 1:
+        mid = (low + high) // 2
+        low, high = (low, mid) if enough(mid) else (mid, high)
+    return high
 
 
 class ConfigError(ValueError):
@@ -173,25 +196,11 @@ class RunConfig:
 
     def particle_split(self, n: int | None = None) -> tuple[int, int]:
         """(N_t, N_i) with N_t = round(N M_t / (M_t + M_i)) (SPEC §2), for N = particles or n."""
-        n = self.particles if n is None else n
-        n_t = int(round(n / (1.0 + self.mass_ratio)))
-        return n_t, n - n_t
+        return particle_split(self.particles if n is None else n, self.mass_ratio)
 
     def minimum_particles(self) -> int | None:
-        """The smallest N that gives the impactor N_SPH particles (N_i ≈ N q/(1+q)), or None when
-        the mass ratio is too small for any N a float can split (1 + q rounds to 1)."""
-        q = self.mass_ratio
-
-        def enough(n: int) -> bool:  # N_i(N) never decreases with N: bisect
-            return self.particle_split(n)[1] >= self.n_sph
-
-        low, high = 0, int((self.n_sph + 1.0) * (1.0 + q) / q) + 2
-        if not enough(high):
-            return None
-        while high - low > 1:
-            mid = (low + high) // 2
-            low, high = (low, mid) if enough(mid) else (mid, high)
-        return high
+        """The smallest N that gives the impactor N_SPH particles (see :func:`minimum_particles`)."""
+        return minimum_particles(self.mass_ratio, self.n_sph)
 
     # ------------------------------------------------------------------------------------
     def engine_params(self) -> dict[str, Any]:

@@ -8,15 +8,20 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from ..config import ConfigError, RunConfig, from_dict
+from ..config import MAX_PARTICLES, ConfigError, RunConfig, from_dict, minimum_particles
 
-__all__ = ["SweepSpec", "coarse_first", "expand_grid", "parse_values", "run_folder_name", "PAPER_X", "REPRODUCTION_X", "GRID_KEYS", "PRESETS"]
+__all__ = ["SweepSpec", "coarse_first", "expand_grid", "parse_values", "run_folder_name", "line_particles",
+           "start_rule", "PAPER_X", "REPRODUCTION_X", "GRID_KEYS", "SPEC_KEYS", "PRESETS", "MAX_START_FACTOR"]
 
 #: the paper's r_min values: 0.1 … 2.0 in steps of 0.1, plus 0.05 and 2.5 (SPEC §3)
 PAPER_X = (0.05,) + tuple(round(0.1 * k, 10) for k in range(1, 21)) + (2.5,)
 #: the reproduction's grid: 0.1 … 2.0 in steps of 0.05 (issue 6), plus 0.05 and 2.5
 REPRODUCTION_X = (0.05,) + tuple(round(0.05 * k, 10) for k in range(2, 41)) + (2.5,)
 GRID_KEYS = ("x", "mass_ratio", "vinf", "gamma")
+#: the keys of a sweep file that are the sweep's own, not run options (SweepSpec's fields)
+SPEC_KEYS = ("refine_depth", "refine_tolerance", "target_particles", "start_factor")
+#: a start farther than this many r_min is a mistake (the paper starts at 1.34 r_min for x = 2.5)
+MAX_START_FACTOR = 10.0
 #: More values on one axis, or runs in one sweep, than this is a mistake (a step of 1e-12 for
 #: '0:1:STEP'), refused before the grid is built: 10,000 runs of 2,120 particles are a week on 2 cores.
 MAX_GRID_VALUES = 10_000
@@ -106,8 +111,19 @@ class SweepSpec:
     gamma: tuple[float, ...] = (4.0,)
     refine_depth: int = 0           # bisection levels between x neighbours of different outcome
     refine_tolerance: float = 0.02  # stop bisecting below this Δx
+    # rules that derive run options from the grid point (0: off, the base's options hold):
+    target_particles: int = 0       # N_t: particles = N_t (1 + M_i/M_t), see line_particles
+    start_factor: float = 0.0       # start at least this many r_min apart, see start_rule
 
     def __post_init__(self) -> None:
+        n_t = self.target_particles
+        if isinstance(n_t, bool) or not isinstance(n_t, int) or not 0 <= n_t <= MAX_PARTICLES:
+            raise ConfigError(f"target_particles must be an integer in 0 … {MAX_PARTICLES:,} (0: use particles), "
+                              f"got {n_t!r}")
+        factor = self.start_factor
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not 0 <= factor <= MAX_START_FACTOR:
+            raise ConfigError(f"start_factor must be a number in 0 … {MAX_START_FACTOR:g} (0: start at separation), "
+                              f"got {factor!r}")
         for key in GRID_KEYS:
             if len(getattr(self, key)) == 0:
                 raise ConfigError(f"sweep: empty list of {key} values")
@@ -126,9 +142,21 @@ class SweepSpec:
             pass
 
     def base_digest(self) -> str:
-        """Identifies the shared run options: a sweep folder belongs to one of them."""
+        """Identifies the shared run options: a sweep folder belongs to one of them.  The rules that
+        derive options per grid point count where they are on (a sweep without them keeps its digest)."""
         shared = {k: v for k, v in self.base.to_dict().items() if k not in GRID_KEYS}
+        rules = {k: getattr(self, k) for k in ("target_particles", "start_factor") if getattr(self, k)}
+        if rules:
+            shared["rules"] = rules
+            if self.target_particles:
+                shared.pop("particles")  # (each line's own: line_particles)
         return hashlib.sha256(json.dumps(shared, sort_keys=True).encode()).hexdigest()[:16]
+
+    def largest_particles(self) -> int:
+        """The most particles of any run of the sweep (the executor's threads follow it)."""
+        if not self.target_particles:
+            return self.base.particles
+        return max(line_particles(self.target_particles, q, self.base.n_sph) for q in self.mass_ratio)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -136,8 +164,53 @@ class SweepSpec:
         return d
 
 
+def line_particles(target_particles: int, mass_ratio: float, n_sph: float) -> int:
+    """N = N_t (1 + M_i/M_t) rounded: the particle mass 1/N_t [M_t] of every line with N_t target
+    particles (SPEC §2's equal masses; N_t = 20,000 is the paper's 21,200 at M_i/M_t = 0.06).  Where
+    the impactor would get fewer than N_SPH particles (N_t = 2,000 at 0.01 gives it 20), N is raised to
+    the smallest N that gives it N_SPH (3,232 at 0.01): that line's particles are lighter."""
+    n = int(round(target_particles * (1.0 + mass_ratio)))
+    least = minimum_particles(mass_ratio, n_sph)
+    return n if least is None or n >= least else least
+
+
+def start_rule(values: dict[str, Any], factor: float) -> dict[str, Any]:
+    """The start of a run that would begin closer than ``factor`` r_min (or inside its own pericentre,
+    where the two-body orbit of SPEC §3 cannot start): the separation raised to factor × r_min [R_t],
+    and t_end [t_P] lengthened by the extra time the approach takes, so that the time after
+    pericentre is the one the base separation gives (when the base separation is inside r_min: the
+    whole time from the new start to pericentre).  Empty when the base separation is far enough, or
+    when the bodies are invalid (the run's validation then names the problem)."""
+    from ..encounter import make_encounter
+    from ..polytrope import target_and_impactor
+
+    try:
+        target, impactor = target_and_impactor(values["target_mass"], values["mass_ratio"], values["gamma"])
+        r_t, r_i = target.radius, impactor.radius
+        r_min = values["x"] * (r_t + r_i)
+        start = factor * r_min / r_t
+        if not start > values["separation"]:
+            return {}
+
+        def time_to_pericentre(separation: float) -> float:  # [t_P]
+            return make_encounter(target.mass, impactor.mass, r_t, r_i, x=values["x"], v_inf=values["vinf"],
+                                  d0=separation * r_t).time_to_pericentre_t_p
+
+        extra = time_to_pericentre(start) - (time_to_pericentre(values["separation"])
+                                            if values["separation"] * r_t > r_min else 0.0)
+    except (ValueError, TypeError, OverflowError, KeyError):
+        return {}
+    return {"separation": round(start, 6), "t_end": round(values["t_end"] + extra, 6)}
+
+
 def config_for(spec: SweepSpec, x: float, q: float, v: float, g: float) -> RunConfig:
-    return from_dict({**spec.base.to_dict(), "x": x, "mass_ratio": q, "vinf": v, "gamma": g}, "sweep run")
+    """The run at one grid point: the base options, the point, and what the sweep's rules derive."""
+    values = {**spec.base.to_dict(), "x": x, "mass_ratio": q, "vinf": v, "gamma": g}
+    if spec.target_particles and isinstance(q, (int, float)) and 0 < q <= 1:
+        values["particles"] = line_particles(spec.target_particles, q, spec.base.n_sph)
+    if spec.start_factor:
+        values.update(start_rule(values, spec.start_factor))
+    return from_dict(values, "sweep run")
 
 
 def expand_grid(spec: SweepSpec) -> list[RunConfig]:
@@ -149,3 +222,12 @@ def expand_grid(spec: SweepSpec) -> list[RunConfig]:
 def run_folder_name(cfg: RunConfig) -> str:
     """A readable, unique folder name for a run of a sweep."""
     return f"x{cfg.x:.4f}-q{cfg.mass_ratio:g}-v{cfg.vinf:g}-g{cfg.gamma:g}-{cfg.digest()[:8]}"
+
+
+def _add_map_presets() -> None:
+    from .planes import map_presets
+
+    PRESETS.update(map_presets())
+
+
+_add_map_presets()

@@ -180,7 +180,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
     _check_sweep_folder(sf)
     adoptable = [(path, *read_adoptable(spec, path)) for path in adopt]
     # first the executor: a wrong scheduler address must fail now, not after hours of relaxing bodies
-    executor = _make_executor(workers, threads, scheduler, spec.base.particles,
+    executor = _make_executor(workers, threads, scheduler, spec.largest_particles(),
                               WORKER_TIMEOUT if worker_timeout is None else worker_timeout, say)
     try:
         sf.path.mkdir(parents=True, exist_ok=True)
