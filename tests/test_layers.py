@@ -21,7 +21,7 @@ LAYERS = (
     ("analysis", {"analysis", "crosssection"}),
     ("pipeline", {"pipeline"}),
     ("sweep", {"sweep"}),
-    ("report", {"report", "plots", "reproduction"}),
+    ("report", {"report", "plots", "reproduction", "maps"}),
     ("cli", {"cli", "bench", "collision_bench"}),
 )
 #: the analysis reads only the file: nothing of what makes a run, though it sits above it

@@ -107,10 +107,10 @@ def test_no_contact_beyond_x_1():
 
 def test_merging_boundary_along_x_solves_v_impact_equal_v_cr():
     """On the line q = 0.06, v_∞ = 0.5 v_esc, GKI2012's boundary is where √(1 + w²) = v_cr(b(x))."""
-    line = lambda x: collision_encounter(1.0, 0.06, 4.0, x=x, vinf=0.5, separation=5.0)  # noqa: E731
-    x_gki = sl.merging_boundary_x(line, "gki")
+    x_gki = sl.merging_boundary_x(*_bodies(0.06), 0.5, "gki")
     b = sl.impact_parameter(x_gki, 0.5)
     assert sl.gki_critical_velocity(0.06, b) == pytest.approx(sl.impact_speed_ratio(0.5), abs=2e-3)
     assert 0.6 < x_gki < 0.8
-    parabola = lambda x: collision_encounter(1.0, 0.06, 4.0, x=x, vinf=0.0, separation=5.0)  # noqa: E731
-    assert sl.merging_boundary_x(parabola, "gki") == 1.0  # v_cr ≥ 1.04 v_esc > V_i = v_esc: all contact merges
+    assert sl.merging_boundary_x(*_bodies(0.06), 0.0, "gki") == 1.0  # v_cr ≥ 1.04 v_esc > V_i: all contact merges
+    assert sl.merging_boundary_x(*_bodies(0.06), 0.0, "ls2012") == 1.0  # V_i = v_esc < V'_esc
+    assert sl.merging_boundary_x(*_bodies(0.06), 30.0, "gki") is None  # far above v_cr even head-on

@@ -487,14 +487,16 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--out", type=_output_file, help="PNG file (default: next to the snapshot)")
     pl.add_argument("--extent", type=_positive_float, default=None,
                     help="half width of the projection in R⊕ (default: all)")
-    pl.add_argument("--map-extent", type=_positive_float, default=20.0, help="half width of the aggregate map in R⊕")
+    pl.add_argument("--map-extent", type=_positive_float, default=None,
+                    help="half width of the aggregate map in R⊕ (default: one that holds every aggregate drawn)")
     pl.add_argument("--no-aggregates", action="store_true", help="skip the aggregate map")
     pl.set_defaults(func=cmd_plot)
 
     mv = sub.add_parser("movie", help="animated GIF of a run's snapshots")
     mv.add_argument("run_dir")
     mv.add_argument("--out", type=_output_file, help="GIF file (default RUN_DIR/movie.gif)")
-    mv.add_argument("--extent", type=_positive_float, default=8.0, help="half width in R⊕")
+    mv.add_argument("--extent", type=_positive_float, default=None,
+                    help="half width of every frame in R⊕ (default: frames that follow the debris)")
     mv.add_argument("--fps", type=_positive_int, default=4, help="frames per second (default 4)")
     mv.set_defaults(func=cmd_movie)
     return p

@@ -12,12 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
-from .analysis.outcome import NOT_COLLIDED, phase_spans
-from .crosssection import cross_section_factors, effective_radius_factor
+from .analysis.outcome import NOT_COLLIDED
+from .maps.lines import group_by_line, line_results
 from .paper import IV_V_BRACKET
 from .paper import TABLE_3 as PAPER_TABLE_3
 from .plots import sweep_figures as sf
+from .plots.figure_sets import line_figures, plane_figures
 from .sweep.catalog import RESULT_COLUMNS, Catalog
+from .sweep.plan import GRID_KEYS
 
 __all__ = ["build_report", "PAPER_TABLE_3", "INTEGRATION_RULE"]
 
@@ -25,27 +27,6 @@ INTEGRATION_RULE = ("m(x) piecewise linear between the sampled x, m = 1 on [0, x
                     "f₁ = 2∫m x dx and f₂ = ∫m dx integrated exactly for that interpolant (SPEC §8).")
 SUMMARY_COLUMNS = ("x", "mass_ratio", "vinf", "gamma", "particles", "status", "outcome", *RESULT_COLUMNS,
                    "wall_time_s", "steps", "origin", "depth", "folder", "error")
-
-
-def _groups(rows) -> dict[tuple, list]:
-    out: dict[tuple, list] = {}
-    for r in rows:
-        out.setdefault((r["mass_ratio"], r["vinf"], r["gamma"]), []).append(r)
-    for members in out.values():
-        members.sort(key=lambda r: r["x"])
-    return out
-
-
-def _boundaries(members) -> list[dict[str, Any]]:
-    """Phase boundaries between x neighbours of different outcome (runs that ended before their
-    collision are no neighbours: they say nothing of a phase)."""
-    members = [r for r in members if r["outcome"] != NOT_COLLIDED]
-    out = []
-    for a, b in zip(members, members[1:]):
-        if a["outcome"] != b["outcome"]:
-            out.append({"between": [a["x"], b["x"]], "x": 0.5 * (a["x"] + b["x"]),
-                        "uncertainty": 0.5 * (b["x"] - a["x"]), "from": a["outcome"], "to": b["outcome"]})
-    return out
 
 
 def _png_data(path: Path) -> str:
@@ -83,34 +64,11 @@ def build_report(sweep_dir: str | Path) -> dict[str, Path]:
     results: dict[str, Any] = {"version": __version__, "groups": [], "integration_rule": INTEGRATION_RULE,
                                "paper_table_3": PAPER_TABLE_3}
     figures: list[tuple[str, Path]] = []
-    for (q, v, g), members in _groups(done).items():
-        tag = f"q{q:g}-v{v:g}-g{g:g}"
-        x = [r["x"] for r in members]
-        states = [r["outcome"] for r in members]
-        series = {c: [r[c] if r[c] is not None else float("nan") for r in members] for c in RESULT_COLUMNS}
-        for name, maker in (("fig8-mass", sf.figure_mass), ("fig9-angular-momentum", sf.figure_angular_momentum),
-                            ("fig10-largest", sf.figure_largest)):
-            paths = sf.save(maker(x, series, states, paper_boundaries=(q, v, g) == (0.06, 0.0, 4.0)),
-                            figdir / f"{name}-{tag}")
-            figures.append((f"{name} (M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g})", paths[0]))
-        table3 = {}
-        # Table 3 integrates outcomes: a run that ended before its collision has none
-        met = [k for k, state in enumerate(states) if state != NOT_COLLIDED]
-        if met:
-            x_met = [x[k] for k in met]
-            f_m = cross_section_factors(x_met, [series["M_m"][k] for k in met])
-            f_mb = cross_section_factors(x_met, [series["M_m"][k] + series["M_b"][k] for k in met])
-            table3 = {"M_m": {"f1": f_m[0], "f2": f_m[1], "sqrt_f1": effective_radius_factor(f_m[0])},
-                      "M_m+M_b": {"f1": f_mb[0], "f2": f_mb[1], "sqrt_f1": effective_radius_factor(f_mb[0])}}
-        results["groups"].append({"mass_ratio": q, "vinf": v, "gamma": g, "n_runs": len(members),
-                                  "phases": [list(s) for s in phase_spans(x, states)],
-                                  "boundaries": _boundaries(members), "table3": table3,
-                                  "not_collided": [r["x"] for r in members if r["outcome"] == NOT_COLLIDED]})
-    # beyond the paper: maps over (x, mass ratio | v_∞ | γ) when the sweep varies them
-    for axis, label in (("mass_ratio", "$M_i/M_t$"), ("vinf", r"$v_\infty/v_{esc}$"), ("gamma", r"$\gamma$")):
-        if len({r[axis] for r in done}) > 1:
-            paths = sf.save(sf.figure_map(done, axis, label), figdir / f"map-{axis}")
-            figures.append((f"map over x and {axis}", paths[0]))
+    for members in group_by_line(done).values():
+        group = line_results(members)
+        results["groups"].append(group)
+        figures += line_figures(group, figdir)
+    figures += plane_figures(results["groups"], figdir, done)
     write_json_atomic(root / "results.json", results)
     html_path = root / "report.html"
     write_text_atomic(html_path, _html(meta, rows, results, figures))
@@ -132,9 +90,66 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def run_options(spec: dict[str, Any]) -> list[tuple[str, str]]:
+    """The run options of a sweep as (option, value) rows: the grid keys as the values the sweep
+    takes (a run's own x is no option of the sweep), the rules that derive options per run, then the
+    shared options (the particle number left out where each line has its own)."""
+    base = dict(spec.get("base", {}))
+    out = []
+    for key in GRID_KEYS:
+        values = spec.get(key, [base.get(key)])
+        out.append((f"{key} (grid)", ", ".join(f"{v:g}" for v in values) if len(values) <= 12 else
+                    f"{len(values)} values, {min(values):g} … {max(values):g}"))
+    for key in ("refine_depth", "refine_tolerance"):
+        if key in spec:
+            out.append((key, _fmt(spec[key])))
+    if spec.get("target_particles"):
+        out.append(("particles (per line)", f"N_t (1 + M_i/M_t), N_t = {spec['target_particles']:,} "
+                    "(raised where the impactor would have fewer than n_sph particles)"))
+        base.pop("particles", None)
+    if spec.get("start_factor"):
+        out.append(("start (per run)", f"at least {spec['start_factor']:g} r_min apart, t_end lengthened by the "
+                    "extra approach (separation and t_end below: the base values)"))
+    out += [(k, _fmt(v)) for k, v in sorted(base.items()) if k not in GRID_KEYS]
+    return out
+
+
+def _scaling_tables(groups) -> list[str]:
+    """Per line: our end of merging against the laws', and each contact run's largest remnant."""
+    if not any(grp.get("scaling") for grp in groups):
+        return []
+    parts = ["<h2>Against the published scaling laws</h2><p>GKI2012: Genda, Kokubo &amp; Ida (2012) eq. 16, "
+             "merging below v_cr; LS2012: Leinhardt &amp; Stewart (2012), perfect merging, partial accretion, "
+             "hit-and-run, erosion; SL2012: Stewart &amp; Leinhardt (2012), with graze-and-merge. Impact angle and "
+             "speed at first contact from the two-body orbit (protoimpact.scaling_laws); the laws apply only where "
+             "the orbit reaches contact (x &lt; 1). Ours: between the last run whose impactor merged (I, II) and "
+             "the first whose impactor escaped (III, V).</p>"]
+    rows = []
+    for grp in groups:
+        ours = grp.get("merging_boundary")
+        law = grp.get("scaling") or {}
+        rows.append((grp["mass_ratio"], grp["vinf"], grp["gamma"], ours["x"] if ours else None,
+                     ours["uncertainty"] if ours else None, law.get("gki"), law.get("ls2012"), law.get("sl2012")))
+    parts.append("<h3>End of merging along x</h3>" + _table(
+        ("M_i/M_t", "v∞/v_esc", "γ", "ours x", "±", "GKI2012 x", "LS2012 x", "SL2012 x"), rows))
+    rows = []
+    for grp in groups:
+        for r in grp["runs"]:
+            laws = r.get("laws") or {}
+            if r["x"] < 1.0 and laws:
+                rows.append((grp["mass_ratio"], grp["vinf"], grp["gamma"], r["x"], r["outcome"], r.get("merged_total"),
+                             laws.get("m_lr"), laws.get("theta_deg"), laws.get("v_impact"), laws.get("gki"),
+                             laws.get("ls2012"), laws.get("sl2012")))
+    if rows:
+        parts.append("<h3>Largest remnant of the runs that reach contact</h3><p>Ours: central body and merging "
+                     "aggregates over M_t + M_i at the end of the run; LS2012's from its universal law.</p>" + _table(
+                         ("M_i/M_t", "v∞/v_esc", "γ", "x", "our outcome", "ours M_lr/M_tot", "LS2012 M_lr/M_tot",
+                          "θ [°]", "V_i/v_esc", "GKI2012", "LS2012", "SL2012"), rows))
+    return parts
+
+
 def _html(meta: dict[str, str], rows, results: dict[str, Any], figures) -> str:
     spec = json.loads(meta.get("spec", "{}"))
-    base = spec.get("base", {})
     parts = [f"<h1>protoimpact sweep report</h1><p>protoimpact {html.escape(__version__)} · catalogue created "
              f"{html.escape(meta.get('created', '?'))} · {len(rows)} runs "
              f"({sum(r['status'] == 'done' for r in rows)} done, {sum(r['status'] == 'failed' for r in rows)} failed)</p>"]
@@ -168,11 +183,12 @@ def _html(meta: dict[str, str], rows, results: dict[str, Any], figures) -> str:
             parts.append("<h3>Table 3: cross-section factors</h3>" + _table(
                 ("M", "f₁ (ours)", "f₁ (paper)", "f₂ (ours)", "f₂ (paper)", "√f₁"), rows3))
             parts.append(f"<p>Integration rule: {html.escape(results['integration_rule'])}</p>")
+    parts += _scaling_tables(results["groups"])
     parts.append("<h2>Figures</h2>")
     for caption, path in figures:
         parts.append(f"<figure><img src='{_png_data(path)}' alt='{html.escape(caption)}'>"
                      f"<figcaption>{html.escape(caption)}</figcaption></figure>")
-    parts.append("<h2>Run options</h2>" + _table(("option", "value"), sorted(base.items())))
+    parts.append("<h2>Run options</h2>" + _table(("option", "value"), run_options(spec)))
     style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;color:#222}table{border-collapse:collapse;"
              "font-size:0.85em;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
              "img{max-width:100%}figure{margin:1.5em 0}")

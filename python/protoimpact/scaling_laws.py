@@ -143,12 +143,17 @@ def predict_encounter(enc) -> Prediction:
     return predict(enc.m_target, enc.m_impactor, enc.r_target, enc.r_impactor, b, enc.speed_at_contact, enc.v_esc)
 
 
-def merging_boundary_x(enc_of_x, law: str, samples: int = 2000) -> float | None:
+def merging_boundary_x(m_t: float, m_i: float, r_t: float, r_i: float, w: float, law: str,
+                       samples: int = 2000) -> float | None:
     """The smallest x in (0, 1) at which ``law`` ("gki", "ls2012" or "sl2012") no longer predicts a
-    merging regime, for ``enc_of_x(x)`` → Encounter along one line; 1.0 when it predicts merging up to
-    grazing contact; None when it predicts no merging at all.  Sampled every 1/``samples`` in x."""
+    merging regime along the line of bodies M_t, M_i [M⊕], R_t, R_i [R⊕] and v_∞ = w v_esc; 1.0 when
+    it predicts merging up to grazing contact; None when it predicts no merging at all.  Sampled at the
+    midpoints of ``samples`` equal steps of x."""
+    v_esc = math.sqrt(2.0 * units.G * (m_t + m_i) / (r_t + r_i))  # (eq. 25)
+    v_impact = v_esc * impact_speed_ratio(w)
+
     def merges(x: float) -> bool:
-        p = predict_encounter(enc_of_x(x))
+        p = predict(m_t, m_i, r_t, r_i, impact_parameter(x, w), v_impact, v_esc)
         value = {"gki": p.gki, "ls2012": p.ls2012, "sl2012": p.sl2012}[law]
         return value == "merging" or value in MERGING_REGIMES
 

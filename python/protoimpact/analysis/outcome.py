@@ -33,7 +33,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["OutcomeRules", "outcome_state", "STATES", "PHASE_OF_STATE", "NOT_COLLIDED", "phase_spans"]
+__all__ = ["OutcomeRules", "outcome_state", "STATES", "PHASE_OF_STATE", "NOT_COLLIDED", "phase_spans", "KIND_OF_STATE",
+           "merging_boundary"]
 
 #: the state of a snapshot taken before the collision (rule 0): it says nothing about a phase
 NOT_COLLIDED = "not yet collided"
@@ -43,6 +44,12 @@ STATES = ("merging", "multiple impact", "disruption escaping", "trapping", "pass
 #: disruption escaping, IV trapping, V passing); "–": no phase, the run ended before the collision
 PHASE_OF_STATE = {"merging": "I", "multiple impact": "II", "disruption escaping": "III", "trapping": "IV",
                   "passing": "V", "undetermined": "?", NOT_COLLIDED: "–"}
+
+#: outcome state → what happened to the impactor, in the terms of the published scaling laws
+#: (GKI2012's merging or hit-and-run): it joined the target (phases I, II), it left (III, V), or it
+#: stays bound in orbit (IV); None where the run says nothing (undetermined, not yet collided)
+KIND_OF_STATE = {"merging": "merging", "multiple impact": "merging", "disruption escaping": "escaping",
+                 "passing": "escaping", "trapping": "bounded", "undetermined": None, NOT_COLLIDED: None}
 
 
 @dataclass(frozen=True)
@@ -106,3 +113,20 @@ def phase_spans(x: Sequence[float], states: Sequence[str]) -> list[tuple[float, 
     if xs:
         spans.append((start, xs[-1], phases[-1]))
     return spans
+
+
+def merging_boundary(x: Sequence[float], states: Sequence[str]) -> dict[str, Any] | None:
+    """Where merging ends along a line: between the last run whose impactor merged (I, II) before the
+    first run whose impactor escaped (III, V), and that run — {"between", "x", "uncertainty"} (half the
+    gap) — or None when the line has no merging run followed by an escaping one.  Runs with no kind
+    (undetermined, not yet collided) are skipped; a trapped run (IV) between them widens the gap."""
+    runs = sorted((float(a), KIND_OF_STATE.get(s)) for a, s in zip(x, states))
+    runs = [(a, k) for a, k in runs if k is not None]
+    first_escape = next((k for k, (_, kind) in enumerate(runs) if kind == "escaping"), None)
+    if first_escape is None:
+        return None
+    merged = [a for a, kind in runs[:first_escape] if kind == "merging"]
+    if not merged:
+        return None
+    lo, hi = merged[-1], runs[first_escape][0]
+    return {"between": [lo, hi], "x": 0.5 * (lo + hi), "uncertainty": 0.5 * (hi - lo)}

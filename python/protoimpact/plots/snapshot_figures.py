@@ -13,7 +13,7 @@ from .. import units
 from ..files import DiskFull, WriteError, atomic_path
 from . import save_figure
 
-__all__ = ["plot_projection", "plot_aggregate_map", "make_movie"]
+__all__ = ["plot_projection", "plot_aggregate_map", "make_movie", "map_extent", "movie_extents"]
 
 CLASS_COLOURS = {"escaping": "tab:red", "bounded": "tab:green", "merging": "tab:blue"}
 
@@ -74,12 +74,46 @@ def _orbit_curve(agg: dict[str, Any], mu: float, n: int = 400) -> np.ndarray | N
     return (rad[:, None] * (np.cos(f)[:, None] * ex + np.sin(f)[:, None] * ey))
 
 
-def plot_aggregate_map(analysis: dict[str, Any], positions: np.ndarray, out: str | Path, extent: float = 20.0) -> Path:
+#: the smallest half width of an automatic map or movie frame [R⊕]
+MIN_EXTENT = 3.0
+#: the share of particles a movie frame holds (the rest: lone particles far out)
+FRAME_QUANTILE = 0.995
+
+
+def map_extent(analysis: dict[str, Any], positions: np.ndarray) -> float:
+    """Half width [R⊕] of an aggregate map that holds every particle of every aggregate it draws
+    (with a 10 % margin), at least MIN_EXTENT."""
+    label = analysis["_label"]
+    rel = np.asarray(positions)[:, :2] - np.asarray(analysis["central"]["position"])[:2]
+    members = label >= 0
+    reach = float(np.abs(rel[members]).max()) if members.any() else 0.0
+    return max(MIN_EXTENT, 1.1 * reach)
+
+
+def movie_extents(snaps) -> list[float]:
+    """Half widths [R⊕] of the frames of a movie that follows the debris: each frame holds
+    FRAME_QUANTILE of the particles about the centre of mass (10 % margin), never shrinks from one
+    frame to the next, and is at least MIN_EXTENT."""
+    out, widest = [], MIN_EXTENT
+    for snap in snaps:
+        pos, m = np.asarray(snap["positions"]), np.asarray(snap["masses"])
+        com = (pos * m[:, None]).sum(axis=0) / m.sum()
+        reach = float(np.quantile(np.abs(pos[:, :2] - com[:2]).max(axis=1), FRAME_QUANTILE))
+        widest = max(widest, 1.1 * reach)
+        out.append(widest)
+    return out
+
+
+def plot_aggregate_map(analysis: dict[str, Any], positions: np.ndarray, out: str | Path,
+                       extent: float | None = None) -> Path:
     """Fig. 3(h)-style map: particles by membership, aggregates numbered and coloured by class, and
-    their instantaneous orbits about the central body."""
+    their instantaneous orbits about the central body.  ``extent``: half width [R⊕]; by default one
+    that holds every aggregate drawn (:func:`map_extent`)."""
     plt = _plt()
     label = analysis["_label"]
     rc = np.asarray(analysis["central"]["position"])
+    if extent is None:
+        extent = map_extent(analysis, positions)
     fig, ax = plt.subplots(figsize=(6, 6))
     rel = positions - rc
     ax.scatter(rel[label == -1, 0], rel[label == -1, 1], s=0.5, c="0.6", lw=0)
@@ -109,8 +143,10 @@ def plot_aggregate_map(analysis: dict[str, Any], positions: np.ndarray, out: str
     return Path(out)
 
 
-def make_movie(run_dir: str | Path, out: str | Path, extent: float = 8.0, fps: int = 4) -> Path:
-    """An animated GIF (Pillow, no ffmpeg needed) of a run's snapshots, x–y projection by origin."""
+def make_movie(run_dir: str | Path, out: str | Path, extent: float | None = None, fps: int = 4) -> Path:
+    """An animated GIF (Pillow, no ffmpeg needed) of a run's snapshots, x–y projection by origin.
+    ``extent``: half width [R⊕] of every frame; by default frames that follow the debris
+    (:func:`movie_extents`)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     from ..run import RunFolder
@@ -124,13 +160,14 @@ def make_movie(run_dir: str | Path, out: str | Path, extent: float = 8.0, fps: i
     # every snapshot read first: a damaged one is refused before a frame is drawn, and leaves no
     # half-made movie (matplotlib writes what it has when a frame fails)
     snaps = [read_snapshot(path, require=("positions", "masses", "origin")) for path in files]
+    extents = movie_extents(snaps) if extent is None else [extent] * len(snaps)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 5))
 
     def frame(k: int):
         ax.clear()
         snap = snaps[k]
-        _projection(ax, snap["positions"], snap["origin"], extent)
+        _projection(ax, snap["positions"], snap["origin"], extents[k])
         ax.set_title(f"t = {snap.time_t_p:.2f} t_P")
         return []
 

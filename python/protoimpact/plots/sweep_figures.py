@@ -22,8 +22,9 @@ def _shade(ax, spans, paper: bool) -> None:
         ax.text(0.5 * (lo + hi), 1.02, phase, transform=ax.get_xaxis_transform(), ha="center", va="bottom",
                 fontsize=8)
     if paper:
-        for b in PAPER_BOUNDARIES:
-            ax.axvline(b, color="0.4", ls=":", lw=0.8, zorder=1)
+        for k, b in enumerate(PAPER_BOUNDARIES):
+            ax.axvline(b, color="tab:purple", ls="--", lw=0.9, zorder=1,
+                       label="paper's phase boundaries (Sec. 3.3)" if k == 0 else None)
 
 
 def _figure(panels: int, height: float = 2.4):
@@ -36,52 +37,82 @@ def _figure(panels: int, height: float = 2.4):
     return fig, axes[:, 0]
 
 
-def _figure_lines(x, series, states, keys, ylabel: str, norm: str, paper_boundaries: bool, ylim=None):
+def _context(fig, context: str) -> None:
+    """What the figure shows, in its own text (N, M_i/M_t, v∞/v_esc, γ): it travels with the file."""
+    if context:
+        fig.suptitle(context, fontsize=8, y=0.995)
+
+
+def _curve(ax, x, values, **style) -> None:
+    """values against x; several runs at one x (an ensemble) as their mean with the standard
+    deviation as error bars; runs without a value (NaN) left out."""
+    from ..maps.lines import ensemble_mean
+
+    xs, mean, spread = ensemble_mean(x, values)
+    if len(xs) < len(x) and any(spread):
+        ax.errorbar(xs, mean, yerr=spread, capsize=2, **style)
+    else:
+        ax.plot(xs, mean, **style)
+
+
+def _figure_lines(x, series, states, keys, ylabel: str, norm: str, paper_boundaries: bool, ylim=None,
+                  context: str = ""):
     """One panel of curves against x with the phases shaded (Figs. 8 and 9)."""
     fig, axes = _figure(1, 3.4)
     ax = axes[0]
     _shade(ax, phase_spans(x, states), paper_boundaries)
     for key, marker in zip(keys, ("o", "s", "^")):
-        ax.plot(x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/{norm}$")
+        _curve(ax, x, series[key], marker=marker, ms=4, lw=1, label=f"${key[0]}_{key[2]}/{norm}$")
     if ylim:
         ax.set_ylim(*ylim)
     ax.set_xlabel(r"$r_{\min}/(R_t + R_i)$")
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8, loc="center left")
+    _context(fig, context)
     fig.tight_layout()
     return fig
 
 
-def figure_mass(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
+def figure_mass(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True, context: str = ""):
     """Fig. 8: M_m, M_b, M_e (over M_i) against x; dotted, the isolated mass, which the three
     curves leave out (where it is large, the debris has not gathered into aggregates)."""
     fig = _figure_lines(x, series, states, ("M_m", "M_b", "M_e"), "fraction of $M_i$", "M_i", paper_boundaries,
-                        ylim=(-0.05, 1.1))
+                        ylim=(-0.05, 1.1), context=context)
+    ax = fig.axes[0]
     if "M_iso" in series:
-        ax = fig.axes[0]
-        ax.plot(x, series["M_iso"], ls=":", color="0.4", lw=1.2, label="isolated / $M_i$")
-        ax.legend(fontsize=8, loc="center left")
+        _curve(ax, x, series["M_iso"], ls=":", color="0.4", lw=1.2, label="isolated / $M_i$")
+    ax.legend(fontsize=8, loc="center left")
     return fig
 
 
-def figure_angular_momentum(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
-    """Fig. 9: L_m, L_b, L_e (over L_ini) against x."""
-    return _figure_lines(x, series, states, ("L_m", "L_b", "L_e"), r"fraction of $L_{ini}$", "L_{ini}",
-                         paper_boundaries)
+def figure_angular_momentum(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True,
+                            context: str = ""):
+    """Fig. 9: L_m, L_b, L_e (over L_ini) against x.  These are z components about the central body
+    (SPEC §7), signed: a bounded aggregate on a retrograde orbit, or a central body spun against the
+    encounter, gives a small negative fraction; the zero line shows it."""
+    fig = _figure_lines(x, series, states, ("L_m", "L_b", "L_e"), r"signed z fraction of $L_{ini}$ (< 0: retrograde)",
+                        "L_{ini}", paper_boundaries, context=context)
+    ax = fig.axes[0]
+    ax.axhline(0.0, color="k", lw=0.6, zorder=1)
+    ax.legend(fontsize=8, loc="center left")
+    return fig
 
 
-def figure_largest(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True):
-    """Fig. 10: the largest aggregate's mass, orbital and specific angular momentum."""
+def figure_largest(x, series: dict[str, Sequence[float]], states, paper_boundaries: bool = True, context: str = ""):
+    """Fig. 10: the largest aggregate's mass, orbital and specific angular momentum; a run with no
+    aggregate (NaN in ``series``) has no point (it is not an aggregate of mass 0)."""
     fig, axes = _figure(3)
     labels = (("largest_mass", r"$M/M_i$"), ("largest_L_orb", r"$L_{orb}/L_{ini}$"),
               ("largest_l_spec", r"$l/(L_{ini}/M_i)$"))
     spans = phase_spans(x, states)
     for ax, (key, label) in zip(axes, labels):
         _shade(ax, spans, paper_boundaries)
-        ax.plot(x, series[key], "o-", ms=4, lw=1, color="k")
+        _curve(ax, x, series[key], marker="o", ms=4, lw=1, color="k")
         ax.set_ylabel(label)
-    axes[0].axhline(0.5, color="0.5", lw=0.6, ls="--")
+    axes[0].axhline(0.5, color="0.5", lw=0.6, ls=":")
+    if paper_boundaries:
+        axes[0].legend(fontsize=7, loc="lower right")
     axes[-1].set_xlabel(r"$r_{\min}/(R_t + R_i)$")
+    _context(fig, context)
     fig.tight_layout()
     return fig
 
@@ -103,7 +134,7 @@ STATE_MARKERS = {"merging": "o", "multiple impact": "D", "disruption escaping": 
 assert set(STATE_MARKERS) == set(STATES), "every outcome state needs a marker"
 
 
-def figure_map(rows, axis: str, label: str):
+def figure_map(rows, axis: str, label: str, context: str = ""):
     """Beyond the paper: M_m, M_b, M_e over the (x, ``axis``) plane for a sweep that varies
     ``axis`` (mass ratio, v_∞ or γ); the marker shape is the outcome state."""
     fig, axes = _figure(3, 2.6)
@@ -125,4 +156,5 @@ def figure_map(rows, axis: str, label: str):
     from matplotlib.colors import Normalize
 
     fig.colorbar(ScalarMappable(Normalize(0, 1), "viridis"), ax=list(axes), shrink=0.6, label="fraction of $M_i$")
+    _context(fig, context)
     return fig

@@ -1,0 +1,139 @@
+"""The results of one line over x (fixed M_i/M_t, v_∞, γ) from its finished runs: the phases and
+their boundaries, Table 3's f₁ and f₂, the merged mass and angular momentum of every run, and what
+the published scaling laws (protoimpact.scaling_laws) predict for each run and for the line.
+
+:func:`line_results` gives the group of a sweep's results.json (the schema of
+docs/reproduction/sweep-results.json: mass_ratio, vinf, gamma, n_runs, phases, boundaries, table3,
+not_collided; and beyond it particles, runs, merging_boundary, scaling).  Several runs at one x (the
+same line from several sweeps, other lattice orientations) are an ensemble: Table 3 integrates their
+mean, and each run stays in ``runs``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from ..analysis.outcome import NOT_COLLIDED, merging_boundary, phase_spans
+from ..config import from_dict
+from ..crosssection import cross_section_factors, effective_radius_factor
+from ..scaling_laws import merging_boundary_x, predict_encounter
+
+__all__ = ["line_results", "phase_boundaries", "group_by_line", "ensemble_mean", "LAWS", "RUN_FIELDS"]
+
+#: the scaling laws compared with each line (protoimpact.scaling_laws.merging_boundary_x)
+LAWS = ("gki", "ls2012", "sl2012")
+#: per run, from the catalogue's columns
+RUN_FIELDS = ("x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass", "largest_L_orb",
+              "largest_l_spec", "largest_class", "particles")
+
+
+def group_by_line(rows: Iterable[Any]) -> dict[tuple[float, float, float], list[Any]]:
+    """Rows by (mass_ratio, vinf, gamma), each line sorted by x."""
+    out: dict[tuple, list] = {}
+    for r in rows:
+        out.setdefault((r["mass_ratio"], r["vinf"], r["gamma"]), []).append(r)
+    for members in out.values():
+        members.sort(key=lambda r: r["x"])
+    return out
+
+
+def phase_boundaries(members: Sequence[Any]) -> list[dict[str, Any]]:
+    """Phase boundaries between x neighbours of different outcome (runs that ended before their
+    collision are no neighbours: they say nothing of a phase).  Several runs at one x of different
+    outcome are a boundary of zero width there."""
+    members = sorted((r for r in members if r["outcome"] != NOT_COLLIDED), key=lambda r: r["x"])
+    out = []
+    for a, b in zip(members, members[1:]):
+        if a["outcome"] != b["outcome"]:
+            out.append({"between": [a["x"], b["x"]], "x": 0.5 * (a["x"] + b["x"]),
+                        "uncertainty": 0.5 * (b["x"] - a["x"]), "from": a["outcome"], "to": b["outcome"]})
+    return out
+
+
+def ensemble_mean(x: Sequence[float], values: Sequence[float | None]) -> tuple[list[float], list[float], list[float]]:
+    """(unique x, mean, standard deviation) of values sampled at possibly repeated x; values None or
+    NaN are left out (an x with none left out too); the deviation is 0 for a single run."""
+    by_x: dict[float, list[float]] = {}
+    for a, v in zip(x, values):
+        if v is not None and not (isinstance(v, float) and math.isnan(v)):
+            by_x.setdefault(float(a), []).append(float(v))
+    xs = sorted(by_x)
+    return (xs, [statistics.fmean(by_x[a]) for a in xs],
+            [statistics.stdev(by_x[a]) if len(by_x[a]) > 1 else 0.0 for a in xs])
+
+
+def _table3(met: Sequence[Any]) -> dict[str, Any]:
+    if not met:
+        return {}
+    x = [r["x"] for r in met]
+    out = {}
+    for key, value in (("M_m", lambda r: r["M_m"]), ("M_m+M_b", lambda r: r["M_m"] + r["M_b"])):
+        xs, mean, _ = ensemble_mean(x, [value(r) for r in met])
+        f1, f2 = cross_section_factors(xs, mean)
+        out[key] = {"f1": f1, "f2": f2, "sqrt_f1": effective_radius_factor(f1)}
+    return out
+
+
+def _result(row: Any) -> dict[str, Any]:
+    text = row["result"] if "result" in row.keys() else None
+    try:
+        return json.loads(text) if text else {}
+    except (TypeError, ValueError):
+        return {}
+
+
+def _run_record(row: Any) -> dict[str, Any]:
+    """A run's record: its catalogue values, the merged total mass (the largest remnant as LS2012
+    counts it: central body and merging aggregates, over M_t + M_i), and the laws' prediction."""
+    rec = {k: row[k] for k in RUN_FIELDS if k in row.keys()}
+    if rec.get("largest_class") is None:  # no aggregate: no largest aggregate to report
+        for k in ("largest_mass", "largest_L_orb", "largest_l_spec"):
+            rec[k] = None
+    total = _result(row).get("redistribution", {}).get("total", {})
+    rec["merged_total"] = total.get("M_m")
+    rec["laws"] = _prediction(row)
+    return rec
+
+
+def _config(row: Any):
+    try:
+        return from_dict(json.loads(row["config"]), "catalogue row")
+    except Exception:  # (a row without a configuration: adopted from an old summary)
+        return None
+
+
+def _prediction(row: Any) -> dict[str, Any] | None:
+    cfg = _config(row)
+    return None if cfg is None else predict_encounter(cfg.encounter()).to_dict()
+
+
+def _scaling(members: Sequence[Any]) -> dict[str, Any]:
+    """Each law's x of the end of merging along the line (protoimpact.scaling_laws.merging_boundary_x)."""
+    cfg = next((c for c in map(_config, members) if c is not None), None)
+    if cfg is None:
+        return {}
+    enc = cfg.encounter()
+    return {law: merging_boundary_x(enc.m_target, enc.m_impactor, enc.r_target, enc.r_impactor, cfg.vinf, law)
+            for law in LAWS}
+
+
+def line_results(members: Sequence[Any]) -> dict[str, Any]:
+    """The group of one line (module docstring) from its finished runs, sorted or not."""
+    members = sorted(members, key=lambda r: r["x"])
+    first = members[0]
+    x = [r["x"] for r in members]
+    states = [r["outcome"] for r in members]
+    met = [r for r in members if r["outcome"] != NOT_COLLIDED]
+    return {
+        "mass_ratio": first["mass_ratio"], "vinf": first["vinf"], "gamma": first["gamma"], "n_runs": len(members),
+        "phases": [list(s) for s in phase_spans(x, states)], "boundaries": phase_boundaries(members),
+        "table3": _table3(met), "not_collided": [r["x"] for r in members if r["outcome"] == NOT_COLLIDED],
+        "particles": sorted({r["particles"] for r in members}),
+        "runs": [_run_record(r) for r in members],
+        "merging_boundary": merging_boundary(x, states),
+        "scaling": _scaling(members),
+    }

@@ -1,0 +1,211 @@
+"""The outcome map in the report: per-line results (protoimpact.maps.lines), the plane figures and
+tables, and the figures that travel (their own text, legends, no fake aggregates, signed fractions,
+seed spread, the run options, the aggregate map's and the movie's extent) — on a synthetic plane."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from protoimpact.config import RunConfig
+from protoimpact.maps.lines import ensemble_mean, line_results
+from protoimpact.plots import map_figures as mf
+from protoimpact.plots import sweep_figures as sf
+from protoimpact.plots.figure_sets import line_context
+from protoimpact.sweep.catalog import Catalog
+from protoimpact.sweep.plan import SweepSpec, expand_grid, run_folder_name
+
+X = (0.3, 0.6, 0.9, 1.2, 2.0)
+#: v∞/v_esc → outcome at each x
+OUTCOMES = {0.0: ("merging", "multiple impact", "disruption escaping", "trapping", "passing"),
+            1.0: ("merging", "disruption escaping", "passing", "passing", "passing")}
+REPRODUCTION_KEYS = {"mass_ratio", "vinf", "gamma", "n_runs", "phases", "boundaries", "table3", "not_collided"}
+
+
+def _summary(state: str, x: float) -> dict:
+    merged = {"merging": 1.0, "multiple impact": 0.9, "disruption escaping": 0.3}.get(state, 0.0)
+    bound = 0.8 if state == "trapping" else 0.0
+    aggregate = state != "merging"  # a full merger leaves no aggregate
+    return {"outcome": state, "M_m": merged, "M_b": bound, "M_e": 1.0 - merged - bound, "M_iso": 0.0,
+            "L_m": merged, "L_b": -0.02 if state == "disruption escaping" else bound, "L_e": 0.1,
+            "largest_mass": 0.7 if aggregate else 0.0, "largest_L_orb": 0.5 if aggregate else 0.0,
+            "largest_l_spec": 1.0 if aggregate else None, "largest_class": "escaping" if aggregate else None,
+            "n_central": 600, "n_aggregates": int(aggregate),
+            "redistribution": {"total": {"M_m": (1.0 + 0.06 * merged) / 1.06}}}
+
+
+@pytest.fixture(scope="module")
+def plane(tmp_path_factory):
+    """A sweep folder holding the (x, v∞) plane of X × OUTCOMES, done, with its report."""
+    from protoimpact.report import build_report
+
+    root = tmp_path_factory.mktemp("plane")
+    spec = SweepSpec(base=RunConfig(), x=X, vinf=tuple(OUTCOMES), target_particles=600, start_factor=1.3)
+    catalog = Catalog(root / "catalog.sqlite")
+    catalog.bind(spec.base_digest(), spec.to_dict())
+    for cfg in expand_grid(spec):
+        catalog.add(cfg, run_folder_name(cfg))
+        catalog.mark_done(cfg.digest(), _summary(OUTCOMES[cfg.vinf][X.index(cfg.x)], cfg.x))
+    catalog.close()
+    return root, build_report(root)
+
+
+def test_groups_extend_the_reproduction_schema(plane):
+    _, paths = plane
+    groups = json.loads(paths["results"].read_text())["groups"]
+    assert len(groups) == 2 and all(REPRODUCTION_KEYS <= set(g) for g in groups)
+    parabolic, fast = sorted(groups, key=lambda g: g["vinf"])
+    assert parabolic["particles"] == [636]
+    assert parabolic["merging_boundary"] == {"between": [0.6, 0.9], "x": 0.75, "uncertainty": pytest.approx(0.15)}
+    assert fast["merging_boundary"]["between"] == [0.3, 0.6]
+    assert parabolic["scaling"]["gki"] == 1.0 and 0.45 < fast["scaling"]["gki"] < 0.55
+    run = parabolic["runs"][0]
+    assert run["laws"]["gki"] == "merging" and run["laws"]["b"] == pytest.approx(math.sqrt(0.3))
+    assert run["merged_total"] == pytest.approx(1.0)
+    assert parabolic["runs"][-1]["laws"]["gki"] == "no contact"  # x = 2: no contact
+
+
+def test_report_has_the_plane_figures_and_the_scaling_law_tables(plane):
+    _, paths = plane
+    for name in ("phase-diagram-vinf", "factors-vinf", "largest-remnant-vinf", "map-vinf"):
+        assert (paths["figures"] / f"{name}.png").exists(), name
+    html = paths["report"].read_text()
+    assert "Against the published scaling laws" in html and "End of merging along x" in html
+    assert "Largest remnant of the runs that reach contact" in html
+
+
+def test_run_options_show_the_grid_not_the_default_x(plane):
+    """The report listed x = 1 (the base configuration's default) for a sweep over x."""
+    import re
+
+    from protoimpact.report import run_options
+
+    html = plane[1]["report"].read_text()
+    options = html[html.index("<h2>Run options</h2>"):]
+    assert not re.search(r"<td>x</td><td>1(\.0)?</td>", options)
+    assert "<td>x (grid)</td><td>0.3, 0.6, 0.9, 1.2, 2</td>" in options
+    rows = dict(run_options(json.loads(json.dumps({"base": RunConfig().to_dict(), "x": [0.5, 1.5],
+                                                     "target_particles": 2000}))))
+    assert "x" not in rows and "particles" not in rows and "N_t = 2,000" in rows["particles (per line)"]
+
+
+def _group(plane_fixture, vinf=0.0):
+    groups = json.loads(plane_fixture[1]["results"].read_text())["groups"]
+    return next(g for g in groups if g["vinf"] == vinf)
+
+
+def _series(group):
+    x = [r["x"] for r in group["runs"]]
+    keys = ("M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass", "largest_L_orb", "largest_l_spec")
+    return x, {k: [math.nan if r[k] is None else r[k] for r in group["runs"]] for k in keys}, \
+        [r["outcome"] for r in group["runs"]]
+
+
+def test_every_figure_carries_n_q_vinf_gamma_in_its_own_text(plane):
+    group = _group(plane)
+    context = line_context(group)
+    assert context == "N = 636 (600 + 36), M_i/M_t = 0.06, v∞/v_esc = 0, γ = 4"
+    x, series, states = _series(group)
+    for maker in (sf.figure_mass, sf.figure_angular_momentum, sf.figure_largest):
+        fig = maker(x, series, states, context=context)
+        assert fig._suptitle.get_text() == context
+    groups = json.loads(plane[1]["results"].read_text())["groups"]
+    for fig in (mf.figure_phase_diagram(groups, "vinf", "v∞/v_esc", "ctx N = 636"),
+                mf.figure_factors(groups, "vinf", "v∞/v_esc", "ctx N = 636", 0.0),
+                mf.figure_largest_remnant(groups, "vinf", "v∞/v_esc", "ctx N = 636")):
+        assert "N = 636" in fig.axes[0].get_title()
+
+
+def test_paper_boundaries_have_their_own_legend_entry(plane):
+    x, series, states = _series(_group(plane))
+    ax = sf.figure_mass(x, series, states, paper_boundaries=True).axes[0]
+    handles, labels = ax.get_legend_handles_labels()
+    paper = handles[labels.index("paper's phase boundaries (Sec. 3.3)")]
+    isolated = handles[labels.index("isolated / $M_i$")]
+    assert (paper.get_linestyle(), paper.get_color()) != (isolated.get_linestyle(), isolated.get_color())
+
+
+def test_a_run_without_aggregate_is_no_aggregate_of_mass_zero(plane):
+    group = _group(plane)
+    assert group["runs"][0]["largest_mass"] is None  # the merging run has none
+    x, series, states = _series(group)
+    ax = sf.figure_largest(x, series, states).axes[0]
+    line = next(line for line in ax.get_lines() if line.get_marker() == "o")  # the data, not the 0.5 line
+    assert 0.3 not in list(line.get_xdata()) and 0.0 not in list(line.get_ydata())
+
+
+def test_signed_angular_momentum_fractions_are_marked_as_such(plane):
+    x, series, states = _series(_group(plane))
+    assert min(series["L_b"]) < 0  # a retrograde bounded aggregate
+    ax = sf.figure_angular_momentum(x, series, states).axes[0]
+    assert "signed" in ax.get_ylabel()
+    assert any(list(line.get_ydata()) == [0.0, 0.0] for line in ax.get_lines())  # the zero line
+
+
+def test_an_ensemble_at_one_x_is_drawn_with_its_spread():
+    x = [0.5, 0.5, 0.5, 1.0]
+    series = {k: [0.8, 0.9, 1.0, 0.1] for k in ("M_m", "M_b", "M_e", "M_iso")}
+    ax = sf.figure_mass(x, series, ["merging"] * 3 + ["passing"]).axes[0]
+    assert len(ax.containers) >= 1  # error bars
+    xs, mean, spread = ensemble_mean(x, series["M_m"])
+    assert xs == [0.5, 1.0] and mean[0] == pytest.approx(0.9) and spread[0] == pytest.approx(0.1)
+
+
+def test_table_3_of_an_ensemble_integrates_its_mean():
+    rows = [{"x": x, "mass_ratio": 0.06, "vinf": 0.0, "gamma": 4.0, "outcome": "merging" if m > 0.5 else "passing",
+             "M_m": m, "M_b": 0.0, "particles": 2120, "config": "{}"}
+            for x, m in ((0.5, 1.0), (1.0, 0.8), (1.0, 0.6), (1.5, 0.0))]
+    f2 = line_results(rows)["table3"]["M_m"]["f2"]
+    assert f2 == pytest.approx(0.5 + 0.5 * (1.0 + 0.7) / 2 + 0.5 * 0.7 / 2)
+
+
+def test_aggregate_map_default_extent_holds_its_aggregates(tmp_path):
+    """The map's half width was 20 R⊕ whatever the aggregates: one at 50 R⊕ was drawn off the map."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from protoimpact.plots.snapshot_figures import map_extent, plot_aggregate_map
+
+    rng = np.random.default_rng(0)
+    pos = np.concatenate([rng.normal(0, 0.3, (50, 3)), rng.normal(0, 0.1, (20, 3)) + [50.0, -10.0, 0.0]])
+    label = np.array([-1] * 50 + [0] * 20)
+    analysis = {"_label": label, "central": {"position": [0.0, 0.0, 0.0], "mass": 1.0}, "time": 0.0,
+                "outcome": "disruption escaping",
+                "aggregates": [{"index": 1, "class": "escaping", "position": [50.0, -10.0, 0.0],
+                                "velocity": [0.1, 0.0, 0.0], "mass": 0.05}]}
+    assert map_extent(analysis, pos) >= 50.0
+    captured = {}
+    original = plt.close
+    plt.close = lambda fig: captured.setdefault("fig", fig)
+    try:
+        plot_aggregate_map(analysis, pos, tmp_path / "map.png")
+    finally:
+        plt.close = original
+    ax = captured["fig"].axes[0]
+    assert ax.get_xlim()[1] >= pos[50:, 0].max() and ax.get_ylim()[0] <= pos[50:, 1].min()
+
+
+def test_movie_frames_follow_the_debris():
+    from protoimpact.plots.snapshot_figures import MIN_EXTENT, movie_extents
+
+    def snap(offset):
+        pos = np.zeros((400, 3))
+        pos[:40, 0] = offset  # a 10 % clump of debris flying out
+        return {"positions": pos, "masses": np.ones(400)}
+
+    extents = movie_extents([snap(1.0), snap(30.0), snap(10.0)])
+    assert extents[0] == MIN_EXTENT
+    assert extents[1] >= 30.0 * 0.9 and extents[2] == extents[1]  # it holds the clump and never shrinks
+
+
+def test_the_cli_defaults_follow_the_aggregates_and_the_debris():
+    from protoimpact.cli import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["movie", "r"]).extent is None
+    assert parser.parse_args(["plot", "s.hdf5"]).map_extent is None
