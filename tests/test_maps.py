@@ -209,3 +209,54 @@ def test_the_cli_defaults_follow_the_aggregates_and_the_debris():
     parser = build_parser()
     assert parser.parse_args(["movie", "r"]).extent is None
     assert parser.parse_args(["plot", "s.hdf5"]).map_extent is None
+
+
+def test_collect_and_render_a_plane(plane, tmp_path):
+    """docs/maps/ from the plane's sweep folder: results.json with the plane's groups, its figures,
+    and the document with its results; without results the document says the maps are not run."""
+    from protoimpact.maps.collect import collect
+    from protoimpact.maps.render import NOT_RUN, render
+
+    empty = render(tmp_path / "nothing")
+    assert NOT_RUN in empty and "### Plane vinf" in empty and "| 0.01 | 0.3162 |" in empty
+    out = collect(tmp_path / "maps", {"vinf": [plane[0]], "q": [tmp_path / "no-such-sweep"]}, log=lambda m: None)
+    data = json.loads(out.read_text())
+    assert [g["plane"] for g in data["groups"]] == ["vinf", "vinf"] and "integration_rule" in data
+    assert all(REPRODUCTION_KEYS <= set(g) for g in data["groups"])
+    for name in ("phase-diagram", "factors", "largest-remnant"):
+        assert (tmp_path / "maps" / "figures" / f"{name}-vinf.png").exists()
+    text = render(tmp_path / "maps")
+    assert NOT_RUN not in text
+    assert "merging → multiple impact 0.450 ± 0.150" in text
+    assert "![phase-diagram over x and v∞/v_esc](maps/figures/phase-diagram-vinf.png)" in text
+    assert render(tmp_path / "maps") == text  # from the files alone, the same every time
+
+
+def test_resolution_comparison_agrees_within_the_half_spacings():
+    from protoimpact.maps.compare import compare_lines, format_comparison, verdict
+
+    def group(boundaries):
+        return {"mass_ratio": 0.06, "vinf": 0.0, "gamma": 4.0, "particles": [2120], "table3": {},
+                "boundaries": [{"from": a, "to": b, "x": x, "uncertainty": u} for a, b, x, u in boundaries]}
+
+    high = [group([("merging", "multiple impact", 0.6625, 0.0125), ("multiple impact", "passing", 1.9, 0.05)])]
+    near = [group([("merging", "multiple impact", 0.70, 0.025), ("multiple impact", "passing", 1.95, 0.025)])]
+    far = [group([("merging", "multiple impact", 0.75, 0.025), ("multiple impact", "passing", 1.95, 0.025)])]
+    assert verdict(compare_lines(near, high)) is True   # |0.0375| ≤ 0.0375, |0.05| ≤ 0.075
+    assert verdict(compare_lines(far, high)) is False   # |0.0875| > 0.0375
+    missing = [group([("merging", "multiple impact", 0.70, 0.025)])]
+    assert verdict(compare_lines(missing, high)) is False  # a boundary the lower resolution lacks
+    assert verdict(compare_lines([], high)) is None
+    assert "2,120 is not enough" in format_comparison(compare_lines(far, high), "2,120", "21,200")
+
+
+def test_estimate_counts_the_grid_and_leaves_out_adopted_runs():
+    from protoimpact.maps.estimate import COSTS, estimate
+    from protoimpact.sweep.planes import PLANES, plane_spec, plane_x
+
+    spec = plane_spec("vinf", 2120)
+    e = estimate(spec, COSTS[2120])
+    assert e["grid"] == len(PLANES["vinf"].values) * len(plane_x(PLANES["vinf"])) and e["adopted"] == 0
+    adopted = {run_folder_name(c) for c in expand_grid(spec) if c.vinf == 0.0}
+    e2 = estimate(spec, COSTS[2120], adopted)
+    assert e2["adopted"] == len(plane_x(PLANES["vinf"])) and e2["hours"] < e["hours"]

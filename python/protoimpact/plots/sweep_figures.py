@@ -11,7 +11,8 @@ from ..analysis.outcome import NOT_COLLIDED, STATES, phase_spans
 from . import save_figure
 from ..paper import PHASE_BOUNDARIES as PAPER_BOUNDARIES  # (SPEC §7, Fig. 8)
 
-__all__ = ["figure_mass", "figure_angular_momentum", "figure_largest", "save", "PAPER_BOUNDARIES"]
+__all__ = ["figure_mass", "figure_angular_momentum", "figure_largest", "figure_map", "save", "save_png",
+           "PAPER_BOUNDARIES"]
 
 PHASE_COLOURS = {"I": "#d9e6f2", "II": "#f2e6d9", "III": "#e6f2d9", "IV": "#f2d9e6", "V": "#e8e8e8", "?": "#ffffff"}
 
@@ -127,6 +128,15 @@ def save(fig, stem: Path) -> list[Path]:
     save_figure(fig, paths[1])
     plt.close(fig)
     return paths
+
+
+def save_png(fig, path: Path) -> Path:
+    """A PNG only (the figures that docs/ commit: no PDF beside them)."""
+    import matplotlib.pyplot as plt
+
+    save_figure(fig, path, dpi=130)
+    plt.close(fig)
+    return path
 
 
 STATE_MARKERS = {"merging": "o", "multiple impact": "D", "disruption escaping": "^", "trapping": "s",

@@ -1,0 +1,78 @@
+"""Collecting the outcome maps: from the planes' sweep folders to the small committed files of
+docs/maps/ — results.json (a ``groups`` list, each line's group of :func:`.lines.line_results` with
+its ``plane``) and the planes' figures (PNG).  Catalogues are read read-only (a sweep may run)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from .. import __version__
+from ..files import write_json_atomic
+from ..plots import map_figures as mf
+from ..plots import sweep_figures as sf
+from ..plots.figure_sets import PAPER_POINT, plane_context
+from ..sweep.catalog import Catalog
+from ..sweep.planes import PLANES
+from .lines import group_by_line, line_results
+
+__all__ = ["collect", "done_rows", "plane_groups", "RESULTS", "FIGURES"]
+
+RESULTS = "results.json"
+FIGURES = "figures"
+
+
+def done_rows(folders: Sequence[Path]) -> list[dict[str, Any]]:
+    """The finished runs of the sweep folders that exist, as dicts."""
+    rows = []
+    for folder in folders:
+        if not (folder / "catalog.sqlite").exists():
+            continue
+        catalog = Catalog(folder / "catalog.sqlite", readonly=True)
+        try:
+            rows += [dict(r) for r in catalog.rows("done")]
+        finally:
+            catalog.close()
+    return rows
+
+
+def plane_groups(name: str, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The groups of plane ``name`` among ``rows``: its lines, each with its plane's name."""
+    plane = PLANES[name]
+    points = {tuple(p[k] for k in ("mass_ratio", "vinf", "gamma")) for p in plane.points()}
+    groups = []
+    for key, members in sorted(group_by_line(rows).items()):
+        if key in points:
+            groups.append({"plane": name, **line_results(members)})
+    return sorted(groups, key=lambda g: g[plane.axis])
+
+
+def collect(results: Path, planes: dict[str, Sequence[Path]], log: Callable[[str], None] = print) -> Path:
+    """Writes results.json and the planes' figures into ``results`` from the sweep folders of each
+    plane (several folders of one plane — two resolutions are not mixed: give one resolution's
+    folders, e.g. other lattice orientations, which become ensembles); returns results.json."""
+    from ..report import INTEGRATION_RULE
+
+    results.mkdir(parents=True, exist_ok=True)
+    figdir = results / FIGURES
+    groups: list[dict[str, Any]] = []
+    for name, folders in planes.items():
+        plane_rows = done_rows(folders)
+        found = plane_groups(name, plane_rows)
+        log(f"plane {name}: {len(found)} line(s), {len(plane_rows)} finished run(s) from "
+            f"{sum((f / 'catalog.sqlite').exists() for f in folders)} sweep folder(s)")
+        if len({grp[PLANES[name].axis] for grp in found}) >= 2:
+            figdir.mkdir(exist_ok=True)
+            axis, label = PLANES[name].axis, PLANES[name].label
+            context = plane_context(found, axis)
+            paper_value = dict(zip(("mass_ratio", "vinf", "gamma"), PAPER_POINT))[axis]
+            for figure, fig in (("phase-diagram", mf.figure_phase_diagram(found, axis, label, context)),
+                                ("factors", mf.figure_factors(found, axis, label, context, paper_value)),
+                                ("largest-remnant", mf.figure_largest_remnant(found, axis, label, context))):
+                path = figdir / f"{figure}-{name}.png"
+                sf.save_png(fig, path)
+        groups += found
+    out = results / RESULTS
+    write_json_atomic(out, {"version": __version__, "integration_rule": INTEGRATION_RULE, "groups": groups})
+    return out

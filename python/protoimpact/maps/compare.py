@@ -1,0 +1,77 @@
+"""Choosing the map's resolution from measurement: the same lines at two particle numbers, their
+phase boundaries and f₁, f₂ side by side.  A boundary agrees when the two intervals x ± (half the
+gap) overlap, |x_low − x_high| ≤ u_low + u_high — each resolution's boundary known only to its own
+half spacing; the lower resolution is enough for a plane when every boundary of every line compared
+agrees (and each line has the same sequence of phases)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["compare_lines", "verdict", "format_comparison"]
+
+
+def _match(low: list[dict], high: list[dict]) -> list[tuple[dict | None, dict | None]]:
+    """Boundaries paired in order along x by their (from, to) states; unpaired ones alone."""
+    pairs, rest = [], list(low)
+    for b in high:
+        k = next((i for i, a in enumerate(rest) if (a["from"], a["to"]) == (b["from"], b["to"])), None)
+        pairs.append((rest.pop(k) if k is not None else None, b))
+    pairs += [(a, None) for a in rest]
+    return pairs
+
+
+def compare_lines(low: Sequence[dict[str, Any]], high: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per line present in both lists of groups (:func:`protoimpact.maps.lines.line_results`): each
+    boundary pair with its difference and whether it agrees, and the differences of f₁, f₂."""
+    key = lambda g: (g["mass_ratio"], g["vinf"], g["gamma"])  # noqa: E731
+    high_by = {key(g): g for g in high}
+    out = []
+    for g_low in low:
+        g_high = high_by.get(key(g_low))
+        if g_high is None:
+            continue
+        boundaries = []
+        for a, b in _match(g_low["boundaries"], g_high["boundaries"]):
+            agree = a is not None and b is not None and abs(a["x"] - b["x"]) <= a["uncertainty"] + b["uncertainty"]
+            boundaries.append({"states": f"{(a or b)['from']} | {(a or b)['to']}", "low": a and a["x"],
+                               "low_uncertainty": a and a["uncertainty"], "high": b and b["x"],
+                               "high_uncertainty": b and b["uncertainty"], "agree": agree})
+        factors = {}
+        for m in ("M_m", "M_m+M_b"):
+            if m in g_low["table3"] and m in g_high["table3"]:
+                factors[m] = {f: (g_low["table3"][m][f], g_high["table3"][m][f]) for f in ("f1", "f2")}
+        out.append({"line": key(g_low), "particles": (g_low["particles"], g_high["particles"]),
+                    "boundaries": boundaries, "factors": factors,
+                    "agree": bool(boundaries) and all(b["agree"] for b in boundaries)})
+    return out
+
+
+def verdict(comparison: Sequence[dict[str, Any]]) -> bool | None:
+    """True when every line compared agrees, False when one does not, None when none was compared."""
+    return None if not comparison else all(c["agree"] for c in comparison)
+
+
+def _x(value, unc) -> str:
+    return "—" if value is None else f"{value:.3f} ± {unc:.3f}"
+
+
+def format_comparison(comparison: Sequence[dict[str, Any]], low_label: str, high_label: str) -> str:
+    """The comparison as text, a line per boundary, and the verdict."""
+    lines = []
+    for c in comparison:
+        q, v, g = c["line"]
+        lines.append(f"M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g}  (N = {c['particles'][0]} | {c['particles'][1]})")
+        for b in c["boundaries"]:
+            lines.append(f"  {b['states']:<40} {low_label}: {_x(b['low'], b['low_uncertainty']):>15}   "
+                         f"{high_label}: {_x(b['high'], b['high_uncertainty']):>15}   "
+                         f"{'agree' if b['agree'] else 'DIFFER'}")
+        for m, fs in c["factors"].items():
+            lines.append(f"  Table 3, M = {m:<8} f1 {fs['f1'][0]:.3f} | {fs['f1'][1]:.3f}   "
+                         f"f2 {fs['f2'][0]:.3f} | {fs['f2'][1]:.3f}")
+    v = verdict(comparison)
+    lines.append("no line in both: nothing compared" if v is None else
+                 f"{low_label} is enough: every boundary agrees within its own half spacing" if v else
+                 f"{low_label} is not enough: use {high_label} (or finer)")
+    return "\n".join(lines)

@@ -1,0 +1,182 @@
+"""The outcome maps over M_i/M_t, v∞ and γ (docs/maps.md): run the planes, compare resolutions,
+collect the results into docs/maps/ and render docs/maps.md.
+
+    python scripts/maps.py estimate [--measure]             runs and hours per plane at 2,120 and 21,200
+    python scripts/maps.py run PLANE|all --particles N [--lines V,V] [--workers W] [--threads T]
+    python scripts/maps.py compare PLANE|all --low N --high N   boundaries and f1, f2 side by side
+    python scripts/maps.py collect --particles N [--extra PLANE=DIR ...]   docs/maps/, then docs/maps.md
+    python scripts/maps.py render                            docs/maps.md from the committed files
+
+PLANE is q, vinf or gamma (protoimpact.sweep.planes); N names a resolution by its particle number at
+M_i/M_t = 0.06 (2120: N_t = 2,000; 21200: N_t = 20,000).  A plane at resolution N runs into
+sweeps/map-PLANE-NN (resumable: run it again after a stop; --lines runs some of its lines, the rest
+can follow in the same folder).  Finished runs of the same configuration elsewhere are adopted, not
+run again: the reproduction sweep's (docs/reproduction/sweep.csv, the paper's line at 21,200) and the
+other planes' (their summary.csv at the same resolution).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from protoimpact.maps.collect import collect, done_rows, plane_groups
+from protoimpact.maps.compare import compare_lines, format_comparison
+from protoimpact.maps.estimate import COSTS, Cost, estimate
+from protoimpact.maps.render import render as render_document
+from protoimpact.sweep.planes import PLANES, RESOLUTIONS, plane_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+SWEEPS = ROOT / "sweeps"
+RESULTS = ROOT / "docs" / "maps"
+DOCUMENT = ROOT / "docs" / "maps.md"
+REPRODUCTION_SUMMARY = ROOT / "docs" / "reproduction" / "sweep.csv"
+
+
+def sweep_folder(plane: str, particles: int) -> Path:
+    return SWEEPS / f"map-{plane}-N{particles}"
+
+
+def render() -> str:
+    """docs/maps.md from the committed files (tests/test_maps_doc.py checks the committed one)."""
+    return render_document(RESULTS, REPRODUCTION_SUMMARY)
+
+
+def _planes(name: str) -> list[str]:
+    return list(PLANES) if name == "all" else [name]
+
+
+def _resolution(text: str) -> int:
+    value = int(text)
+    if value not in RESOLUTIONS:
+        raise argparse.ArgumentTypeError(f"resolution {text}: one of {', '.join(map(str, RESOLUTIONS))}")
+    return value
+
+
+def _lines(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--lines {text!r}: a comma-separated list of numbers") from None
+
+
+def cmd_run(args) -> int:
+    from protoimpact.report import build_report
+    from protoimpact.sweep.runner import run_sweep
+
+    failed = 0
+    for name in _planes(args.plane):
+        spec = plane_spec(name, args.particles, args.lines)
+        out = sweep_folder(name, args.particles)
+        adopt = [p for p in [REPRODUCTION_SUMMARY, *(sweep_folder(o, args.particles) / "summary.csv" for o in PLANES
+                                                      if o != name)] if p.exists()]
+        print(f"plane {name} at {args.particles:,} particles → {out}", file=sys.stderr)
+        folder = run_sweep(spec, out, workers=args.workers, threads=args.threads, adopt=adopt,
+                           log=lambda msg: print(msg, file=sys.stderr, flush=True))
+        build_report(folder.path)
+        failed += folder.counts().get("failed", 0)
+    if failed:
+        print(f"maps: error: {failed} run(s) failed; run the same command again to retry them", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def cmd_compare(args) -> int:
+    for name in _planes(args.plane):
+        low, high = (plane_groups(name, done_rows([sweep_folder(name, n)])) for n in (args.low, args.high))
+        print(f"plane {name}: {args.low:,} against {args.high:,} particles")
+        print(format_comparison(compare_lines(low, high), f"{args.low:,}", f"{args.high:,}"))
+    return 0
+
+
+def cmd_collect(args) -> int:
+    folders = {name: [sweep_folder(name, args.particles)] for name in PLANES}
+    for item in args.extra:
+        name, _, path = item.partition("=")
+        if name not in PLANES or not path:
+            raise SystemExit(f"maps: error: --extra {item!r}: PLANE=DIR with PLANE one of {', '.join(PLANES)}")
+        folders[name].append(Path(path))
+    print(collect(RESULTS, folders))
+    DOCUMENT.write_text(render())
+    print(DOCUMENT)
+    return 0
+
+
+def cmd_render(args) -> int:
+    DOCUMENT.write_text(render())
+    print(DOCUMENT)
+    return 0
+
+
+def measure_2120() -> Cost:
+    """One real 2,120-particle run at x = 0.7 to 2 t_P (through its collision) on one thread."""
+    import os
+
+    from protoimpact.config import RunConfig
+    from protoimpact.pipeline import run_collision
+
+    os.environ.setdefault("RAYON_NUM_THREADS", "1")
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        run_collision(RunConfig(x=0.7, particles=2120, t_end=2.0), Path(tmp) / "run", quiet=True)
+        seconds = time.perf_counter() - start
+    return Cost(2120, seconds / 2.0, COSTS[2120].parallel, f"measured now: {seconds:.1f} s for 2 t_P at x = 0.7")
+
+
+def cmd_estimate(args) -> int:
+    from protoimpact.maps.render import _adopted
+
+    costs = dict(COSTS)
+    if args.measure:
+        costs[2120] = measure_2120()
+    adopted = _adopted(REPRODUCTION_SUMMARY)
+    print(f"{'plane':<7}{'N':>8}{'grid':>6}{'refine':>8}{'adopted':>9}{'runs':>6}{'hours':>8}   cost")
+    total: dict[int, float] = {}
+    for name in PLANES:
+        for particles, cost in costs.items():
+            e = estimate(plane_spec(name, particles), cost, adopted)
+            total[particles] = total.get(particles, 0.0) + e["hours"]
+            print(f"{name:<7}{particles:>8,}{e['grid']:>6}{e['refinement']:>8}{e['adopted']:>9}{e['runs']:>6}"
+                  f"{e['hours']:>8.1f}   {cost.seconds_per_tp:.3g} s/t_P ({cost.source})")
+    print("all three planes: " + ", ".join(f"{n:,} particles {h:.1f} h" for n, h in total.items()))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    planes = [*PLANES, "all"]
+    r = sub.add_parser("run", help="run a plane (or all) at a resolution into sweeps/map-PLANE-NN")
+    r.add_argument("plane", choices=planes)
+    r.add_argument("--particles", type=_resolution, required=True)
+    r.add_argument("--lines", type=_lines, help="only these values of the plane's parameter")
+    r.add_argument("--workers", type=int, help="local processes (default: cores / threads)")
+    r.add_argument("--threads", type=int, help="engine threads per run (default: the sweep's)")
+    r.set_defaults(func=cmd_run)
+    c = sub.add_parser("compare", help="the same lines at two resolutions: boundaries and f1, f2")
+    c.add_argument("plane", choices=planes)
+    c.add_argument("--low", type=_resolution, default=2120)
+    c.add_argument("--high", type=_resolution, default=21200)
+    c.set_defaults(func=cmd_compare)
+    k = sub.add_parser("collect", help="docs/maps/results.json and figures from the sweeps, then docs/maps.md")
+    k.add_argument("--particles", type=_resolution, required=True)
+    k.add_argument("--extra", action="append", default=[], metavar="PLANE=DIR",
+                   help="another sweep folder of a plane at the same resolution (other seeds: an ensemble)")
+    k.set_defaults(func=cmd_collect)
+    d = sub.add_parser("render", help="docs/maps.md from the committed files")
+    d.set_defaults(func=cmd_render)
+    e = sub.add_parser("estimate", help="runs and hours of each plane at each resolution")
+    e.add_argument("--measure", action="store_true", help="first time one 2,120-particle run to 2 t_P")
+    e.set_defaults(func=cmd_estimate)
+    args = ap.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:  # (a line not on the plane, a refused configuration)
+        print(f"maps: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
