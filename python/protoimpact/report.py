@@ -172,7 +172,7 @@ def _html(meta: dict[str, str], rows, results: dict[str, Any], figures) -> str:
         paper_case = (grp["mass_ratio"], grp["vinf"], grp["gamma"]) == (0.06, 0.0, 4.0)
         if paper_case:
             parts.append("<p>Paper (Sec. 3.3): boundaries at x = " + ", ".join(f"{b:g}" for b in sf.PAPER_BOUNDARIES)
-                         + " (I|II, II|III, III|IV; dotted lines in the figures); IV|V is not in its text, "
+                         + " (I|II, II|III, III|IV; dashed purple lines in the figures); IV|V is not in its text, "
                          f"its Table 2 has {IV_V_BRACKET[0]:g} trapping and {IV_V_BRACKET[1]:g} passing.</p>")
         t3 = grp["table3"]
         if t3:
