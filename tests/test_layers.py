@@ -15,13 +15,13 @@ LAYERS = (
     ("generic helpers", {"__init__", "_core", "files", "stopping", "state_file"}),
     ("units/polytrope", {"units", "polytrope", "paper"}),
     ("engine", {"engine"}),
-    ("bodies/encounter/config", {"bodies", "encounter", "config"}),
+    ("bodies/encounter/config", {"bodies", "encounter", "config", "scaling_laws"}),
     ("snapshot", {"snapshot"}),
     ("run", {"run"}),
     ("analysis", {"analysis", "crosssection"}),
     ("pipeline", {"pipeline"}),
     ("sweep", {"sweep"}),
-    ("report", {"report", "plots", "reproduction"}),
+    ("report", {"report", "plots", "reproduction", "maps"}),
     ("cli", {"cli", "bench", "collision_bench"}),
 )
 #: the analysis reads only the file: nothing of what makes a run, though it sits above it
