@@ -102,7 +102,7 @@ class RunConfig:
     # most far_tolerance of its largest value between evaluations (docs/engine.md)
     far_ratio: int = 16
     far_tolerance: float = 0.01
-    courant: float = 0.3
+    courant: float = 0.6            # docs/engine.md, "The Courant factor"
     accel: float = 0.3
     # relaxation of the bodies [dynamical times of each body]
     relax_time: float = 10.0

@@ -116,7 +116,8 @@ impl Default for TreeParams {
 /// Time-step criteria of the kick–drift–kick leapfrog (SPEC §4; paper silent).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepParams {
-    /// Courant factor C in dt ≤ C h / (c + 0.6(α c + β max μ)) (Monaghan 1992).
+    /// Courant factor C in dt ≤ C h / (c + 0.6(α c + β max μ)) (Monaghan 1992).  0.6: the largest
+    /// factor that leaves the Table 2 census in place at 21,200 particles (docs/engine.md).
     pub courant: f64,
     /// Factor C_a in dt ≤ C_a √(h/|a|).
     pub accel: f64,
@@ -131,7 +132,7 @@ pub struct StepParams {
 
 impl Default for StepParams {
     fn default() -> Self {
-        Self { courant: 0.3, accel: 0.3, dt_max: f64::INFINITY, dt_min: 1e-12, damping_time: f64::INFINITY }
+        Self { courant: 0.6, accel: 0.3, dt_max: f64::INFINITY, dt_min: 1e-12, damping_time: f64::INFINITY }
     }
 }
 
