@@ -131,14 +131,14 @@ def test_run_folder_holds_config_record_history_and_snapshots(reference_run):
     rows = list(csv.DictReader(f.history.open()))
     assert float(rows[-1]["time_tP"]) == pytest.approx(0.3)
     assert [int(r["step"]) for r in rows] == sorted({int(r["step"]) for r in rows})  # one row per step
-    # The centre of mass starts at rest (SPEC §3); the tree gravity (not the SPH forces, which are
-    # pairwise antisymmetric) then breaks Newton's third law at its force-error level, so the total
-    # momentum drifts slowly: bound it against the bodies' momenta Σ m|v| ≈ 2 μ v_rel.
+    # The centre of mass starts at rest (SPEC §3); the SPH forces and the near gravity are pairwise
+    # antisymmetric and the tree's net force is removed (docs/engine.md), so the total momentum
+    # stays at round-off against the bodies' momenta Σ m|v| ≈ 2 μ v_rel (0.1.0 drifted to 1e-3).
     p = np.array([[float(r[k]) for k in ("px", "py", "pz")] for r in rows])
     assert np.abs(p[0]).max() < 1e-15
     mu = 943 * 57 / 1000**2 * 1.06
     v_rel = (2 * 1.06 / 5.0) ** 0.5
-    assert np.linalg.norm(p, axis=1).max() < 2e-3 * 2 * mu * v_rel
+    assert np.linalg.norm(p, axis=1).max() < 1e-10 * 2 * mu * v_rel
     lz = [float(r["lz"]) for r in rows]
     assert max(lz) - min(lz) < 1e-3 * abs(lz[0])
 
