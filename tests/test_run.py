@@ -388,6 +388,20 @@ def test_default_neighbour_convention_is_32_within_the_kernel_support():
     assert abs(counts.mean() - 32.0) < 2.0, counts.mean()
 
 
+def _history_row_due_after(first_step: int):
+    """A predicate on the callbacks' simulation: true at the first callback from ``first_step``
+    hydro steps on at which the run writes a history row (every ``history_every`` hydro steps or
+    more; callbacks come after whole gravity steps, so the step counts they see skip)."""
+    every, last = small().history_every, [0]
+
+    def due(s) -> bool:
+        if s.steps - last[0] < every:
+            return False
+        last[0] = s.steps
+        return s.steps >= first_step
+    return due
+
+
 @pytest.mark.parametrize("where", ["between a step and its callback", "between a step's history row and its snapshot"])
 def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tmp_path, monkeypatch, where):
     """A signal can land anywhere; the checkpoint written on the interrupt must carry the history
@@ -401,8 +415,10 @@ def test_an_interrupt_at_any_point_resumes_to_the_same_history(reference_run, tm
             original = runmod.Simulation.advance_to
 
             def advance_to(self, t_end, callback=None, every=1):
+                due = _history_row_due_after(30)
+
                 def cb(s):
-                    if s.steps == 30:  # a multiple of history_every: its row is due
+                    if due(s):  # the callback would write this step's history row
                         raise KeyboardInterrupt
                     return callback(s)
                 return original(self, t_end, cb, every)
@@ -451,8 +467,10 @@ def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(r
     original_advance, original_write = runmod.Simulation.advance_to, runmod.write_checkpoint
 
     def advance_to(self, t_end, callback=None, every=1):
+        due = _history_row_due_after(30)
+
         def cb(s):
-            if s.steps == 30:
+            if due(s):
                 stopping._raise_interrupt(signal.SIGINT, None)
             return callback(s)
         return original_advance(self, t_end, cb, every)

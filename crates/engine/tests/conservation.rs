@@ -30,6 +30,10 @@ fn momentum_conserved_without_gravity() {
     }
     let mut params = Params::default();
     params.gravity.enabled = false;
+    // The 100 steps cover the collision, not the free expansion after it: without gravity the
+    // spheres fly apart, lone particles double h each step, dt follows h, and at C = 0.6 the
+    // positions (and the round-off of L, relative to the initial Σ m|x||v|) reach 1e70 in 100 steps.
+    params.step.dt_max = 0.02;
     let mut sim = Simulation::new(parts, params, Box::new(Polytrope::new(0.5, 4.0).unwrap()), 0.0).unwrap();
     let d0 = sim.diagnostics();
     let scale_p: f64 = (0..sim.particles.len()).map(|i| sim.particles.mass[i] * common::norm(&sim.particles.vel[i])).sum();
@@ -66,6 +70,9 @@ fn momentum_conserved_with_tree_gravity() {
     }
     let mut params = Params::default();
     params.sph.count = protoimpact_engine::NeighbourCount::Within2H;
+    // v0.1.0's Courant factor: hydro steps short enough that a gravity step (≤ C_a √(h/|a_far|))
+    // holds several, which is what this test is about; at 0.6 they are as long as the gravity steps.
+    params.step.courant = 0.3;
     let mut sim = Simulation::new(parts, params, Box::new(Polytrope::new(0.5, 4.0).unwrap()), 0.0).unwrap();
     let d0 = sim.diagnostics();
     let scale: f64 = (0..sim.particles.len()).map(|i| sim.particles.mass[i] * common::norm(&sim.particles.vel[i])).sum();

@@ -94,8 +94,9 @@ def _planes_section() -> list[str]:
              "pass faster, so their boundaries move in. An orbit whose r_min exceeds the 5 R_t start cannot "
              f"start there: the maps start at least {START_FACTOR:g} r_min apart (the paper's x = 2.5 starts "
              "1.34 r_min away) and lengthen t_end by the extra approach, so that the time after pericentre is "
-             "what a 5 R_t start gives. The paper's line has exactly the reproduction sweep's configurations: "
-             "at 21,200 particles its finished runs are adopted (docs/reproduction/sweep.csv), not run again.",
+             "what a 5 R_t start gives. Runs another sweep has finished in the same configuration are adopted, "
+             "not run again; the reproduction sweep's (docs/reproduction/sweep.csv) were made with 0.1.0's "
+             "Courant factor 0.3, so at the default 0.6 the paper's line is run anew.",
              "", "GKI2012, LS2012, SL2012: the x at which each law's prediction stops being a merger along the "
              "line (1 = every contact merges; see below)."]
     for name, plane in PLANES.items():
