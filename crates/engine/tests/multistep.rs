@@ -64,7 +64,9 @@ fn run(state: &protoimpact_engine::Checkpoint, far_ratio: usize, courant: f64, t
 fn far_field_steps_follow_the_exact_evaluation() {
     let start = encounter();
     let t_end = start.time + 1.2;
-    let courant = Params::default().step.courant;
+    // 0.1.0's Courant factor: hydro steps short enough that a gravity step holds several (3.6
+    // here; at the default 0.6 the far field's own bound allows 2), the harder case for the impulse
+    let courant = 0.3;
     let exact = run(&start, 1, courant, t_end, |_| ());
     // the scale of the hydro integration's own error: the exact run with 10 % shorter steps
     let finer = run(&start, 1, 0.9 * courant, t_end, |_| ());
