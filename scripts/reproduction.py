@@ -14,6 +14,7 @@ reported as far as it got):
     protoimpact sweep --x 0.5 --particles 2120 --seed S --out sweeps/seed-2120-sS   (S = 1, 2, 3, 4)
     protoimpact sweep --x 0.05,0.5,0.6,0.7,1.35,1.75,2.5 --particles 21200 --out sweeps/current-cases
     protoimpact sweep --x 0.5 --particles 21200 --seed S --out sweeps/current-seed-sS   (S = 1, 2)
+    protoimpact sweep --x 0.6 --particles 21200 --seed S --out sweeps/current-seed-x06-sS   (S = 1, 2)
                                                                  # the cases again with this engine
 
 1. collect (protoimpact.reproduction.collect): from the sweep folders that exist, the small

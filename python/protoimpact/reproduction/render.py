@@ -116,12 +116,15 @@ def current_engine(results: Path) -> list[str]:
               "docs/engine.md)."]
     seeds = results / "seed-ensemble-v0.2.csv"
     if seeds.exists():
-        rows = [r for r in csv.DictReader(seeds.open()) if abs(float(r["x"]) - 0.5) < 1e-9]
-        if len(rows) >= 2:
-            v = [float(r["M_m"]) for r in rows]
-            lines += ["", f"x = 0.5 in {len(rows)} lattice orientations with this engine: M_m = {statistics.mean(v):.3f} ± "
-                      f"{statistics.stdev(v):.3f} (" + ", ".join(f"seed {r['seed']}: {float(r['M_m']):.3f}" for r in
-                                                                 sorted(rows, key=lambda r: int(r["seed"]))) + ")."]
+        every = list(csv.DictReader(seeds.open()))
+        for x in sorted({float(r["x"]) for r in every}):
+            rows = sorted((r for r in every if float(r["x"]) == x), key=lambda r: int(r["seed"]))
+            if len(rows) < 2:
+                continue
+            m, iso = ([float(r[k]) for r in rows] for k in ("M_m", "M_iso"))
+            lines += ["", f"x = {x:g} in {len(rows)} lattice orientations with this engine: M_m = {statistics.mean(m):.3f} ± "
+                      f"{statistics.stdev(m):.3f}, isolated {statistics.mean(iso):.3f} ± {statistics.stdev(iso):.3f} ("
+                      + ", ".join(f"seed {r['seed']}: {float(r['M_m']):.3f}, {float(r['M_iso']):.3f}" for r in rows) + ")."]
     return lines + [""]
 
 
