@@ -25,7 +25,7 @@ from pathlib import Path
 
 from protoimpact.maps.collect import collect, done_rows, plane_groups
 from protoimpact.maps.compare import compare_lines, format_comparison
-from protoimpact.maps.estimate import COSTS, Cost, estimate
+from protoimpact.maps.estimate import COSTS, Cost, adopted_folders, estimate
 from protoimpact.maps.render import render as render_document
 from protoimpact.sweep.planes import PLANES, RESOLUTIONS, plane_spec
 
@@ -41,7 +41,7 @@ def sweep_folder(plane: str, particles: int) -> Path:
 
 
 def render() -> str:
-    """docs/maps.md from the committed files (tests/test_maps_doc.py checks the committed one)."""
+    """docs/maps.md from the committed files (tests/test_generated_docs.py checks the committed one)."""
     return render_document(RESULTS, REPRODUCTION_SUMMARY)
 
 
@@ -126,17 +126,15 @@ def measure_2120() -> Cost:
 
 
 def cmd_estimate(args) -> int:
-    from protoimpact.maps.render import _adopted
-
     costs = dict(COSTS)
     if args.measure:
         costs[2120] = measure_2120()
-    adopted = _adopted(REPRODUCTION_SUMMARY)
     print(f"{'plane':<7}{'N':>8}{'grid':>6}{'refine':>8}{'adopted':>9}{'runs':>6}{'hours':>8}   cost")
     total: dict[int, float] = {}
     for name in PLANES:
         for particles, cost in costs.items():
-            e = estimate(plane_spec(name, particles), cost, adopted)
+            spec = plane_spec(name, particles)
+            e = estimate(spec, cost, adopted_folders(spec, REPRODUCTION_SUMMARY))
             total[particles] = total.get(particles, 0.0) + e["hours"]
             print(f"{name:<7}{particles:>8,}{e['grid']:>6}{e['refinement']:>8}{e['adopted']:>9}{e['runs']:>6}"
                   f"{e['hours']:>8.1f}   {cost.seconds_per_tp:.3g} s/t_P ({cost.source})")

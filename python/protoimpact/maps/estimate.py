@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..sweep.plan import SweepSpec, expand_grid
 
@@ -55,3 +56,13 @@ def estimate(spec: SweepSpec, cost: Cost, adopted: Iterable[str] = ()) -> dict[s
     seconds += refinement * mean_n / cost.particles * mean_t_end * cost.seconds_per_tp
     return {"grid": len(grid), "refinement": refinement, "adopted": len(grid) - len(todo),
             "runs": len(todo) + refinement, "hours": seconds / cost.parallel / 3600.0}
+
+
+def adopted_folders(spec: SweepSpec, summary: Path | None) -> set[str]:
+    """The folder names of the finished runs of ``summary`` (a sweep's summary.csv) that the sweep of
+    ``spec`` would adopt (``sweep.adopt.read_adoptable``, the rule the sweep itself applies)."""
+    from ..sweep.adopt import read_adoptable
+
+    if summary is None or not summary.exists():
+        return set()
+    return {a.folder for a in read_adoptable(spec, summary)[0]}

@@ -6,7 +6,6 @@ with docs/maps/notes.md (the findings, written by hand) at the end."""
 
 from __future__ import annotations
 
-import csv
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,7 +17,7 @@ from ..scaling_laws import merging_boundary_x
 from ..sweep.plan import line_particles
 from ..sweep.planes import PLANES, RESOLUTIONS, START_FACTOR, body_table, plane_spec, plane_x
 from .collect import FIGURES, RESULTS
-from .estimate import COSTS, estimate
+from .estimate import COSTS, adopted_folders, estimate
 from .lines import LAWS
 
 __all__ = ["render", "NOT_RUN"]
@@ -64,13 +63,6 @@ def _read(results: Path) -> dict[str, Any]:
 
 def _fmt(v, spec=".3g") -> str:
     return "—" if v is None else format(v, spec) if isinstance(v, float) else str(v)
-
-
-def _adopted(reproduction_summary: Path | None) -> set[str]:
-    if reproduction_summary is None or not reproduction_summary.exists():
-        return set()
-    with open(reproduction_summary, newline="") as f:
-        return {r["folder"] for r in csv.DictReader(f) if r["status"] == "done"}
 
 
 def _planes_section() -> list[str]:
@@ -121,7 +113,6 @@ def _planes_section() -> list[str]:
 
 
 def _cost_section(reproduction_summary: Path | None) -> list[str]:
-    adopted = _adopted(reproduction_summary)
     lines = ["## Runs and time", "",
              "Estimated: the grid, one refinement run per boundary (four boundaries a line), less the runs "
              "adopted from the reproduction sweep; each run's cost scaled linearly with N and t_end from "
@@ -130,7 +121,8 @@ def _cost_section(reproduction_summary: Path | None) -> list[str]:
              "| plane | resolution | grid runs | refinement | adopted | runs | hours |", "|---|---|---|---|---|---|---|"]
     for name in PLANES:
         for particles, cost in COSTS.items():
-            e = estimate(plane_spec(name, particles), cost, adopted)
+            spec = plane_spec(name, particles)
+            e = estimate(spec, cost, adopted_folders(spec, reproduction_summary))
             lines.append(f"| {name} | {particles:,} | {e['grid']} | {e['refinement']} | {e['adopted']} | {e['runs']} | "
                          f"{e['hours']:.1f} |")
     return lines
