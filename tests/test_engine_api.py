@@ -182,6 +182,16 @@ def test_too_few_particles_for_n_sph_is_refused():
         engine.Simulation.restore(state, gamma=4.0, K=K4)
 
 
+def test_least_particles_is_where_the_engine_starts_to_accept_a_body():
+    # the configuration's checks (protoimpact.config.minimum_particles) take this number: a body the
+    # configuration accepts must be one the engine relaxes
+    least = engine.least_particles(32.0)
+    assert least == 33 and engine.least_particles(32.5) == 34
+    with pytest.raises(ValueError, match=f"at least {least} particles"):
+        engine.Simulation(*ball(least - 1), gamma=4.0, K=K4)
+    assert len(engine.Simulation(*ball(least), gamma=4.0, K=K4)) == least
+
+
 @pytest.mark.parametrize("case", ["huge h", "coincident"])
 def test_neighbour_lists_growing_as_n_squared_are_refused_not_an_allocation_abort(case):
     """Every particle listing every other (N² entries: 40 GB at 100,000 particles) used to

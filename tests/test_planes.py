@@ -20,15 +20,15 @@ from protoimpact.sweep.plan import PRESETS, REPRODUCTION_X, SweepSpec, config_fo
 def test_lines_keep_the_particle_mass_or_give_the_impactor_n_sph(n_t, q):
     n = line_particles(n_t, q, 32.0)
     target, impactor = particle_split(n, q)
-    if round(n_t * (1 + q)) - n_t >= 32:  # the paper's particle mass 1/N_t kept
+    if round(n_t * (1 + q)) - n_t >= 33:  # the paper's particle mass 1/N_t kept
         assert target == n_t and n == round(n_t * (1 + q))
-    else:  # raised to the least N whose impactor has N_SPH particles
-        assert impactor == 32 and particle_split(n - 1, q)[1] < 32
-    assert impactor >= 32
+    else:  # raised to the least N whose impactor has N_SPH + 1 particles, the engine's least body
+        assert impactor == 33 and particle_split(n - 1, q)[1] < 33
+    assert impactor >= 33
 
 
 def test_q_001_at_2120_is_raised_and_at_21200_keeps_200_impactor_particles():
-    assert particle_split(line_particles(2000, 0.01, 32.0), 0.01) == (3150, 32)
+    assert particle_split(line_particles(2000, 0.01, 32.0), 0.01) == (3250, 33)
     assert particle_split(line_particles(20000, 0.01, 32.0), 0.01) == (20000, 200)
 
 

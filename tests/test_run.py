@@ -92,7 +92,7 @@ def test_cli_refuses_bad_input_before_any_work(argv, message, tmp_path, capsys):
 def test_minimum_particles_is_the_smallest_that_resolves_the_impactor():
     for q in (0.06, 0.1, 1.0, 1e-3):
         n = small(mass_ratio=q, particles=10**6).minimum_particles()
-        assert small(mass_ratio=q, particles=n).particle_split()[1] >= 32
+        assert small(mass_ratio=q, particles=n).particle_split()[1] >= 33  # N_SPH = 32 neighbours + itself
         with pytest.raises(ConfigError, match=f"use at least {n} particles"):
             small(mass_ratio=q, particles=n - 1)
 
@@ -464,6 +464,7 @@ def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(r
     from protoimpact import run as runmod
 
     monkeypatch.setattr(stopping, "_requested", False)
+    monkeypatch.setattr(stopping, "_raised", False)
     original_advance, original_write = runmod.Simulation.advance_to, runmod.write_checkpoint
 
     def advance_to(self, t_end, callback=None, every=1):
@@ -490,6 +491,31 @@ def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(r
     monkeypatch.undo()
     resume_run(out, quiet=True)
     _compare_final_states(reference_run, folder)
+
+
+def test_a_signal_that_lands_inside_h5py_is_raised_after_it_not_inside(monkeypatch):
+    """h5py's compiled lock turns an exception raised in its calls into a SystemError: the handler
+    keeps the request and delivers the signal again until it lands in the caller's code."""
+    import types
+
+    import protoimpact.stopping as stopping
+
+    monkeypatch.setattr(stopping, "_requested", False)
+    monkeypatch.setattr(stopping, "_raised", False)
+    monkeypatch.setattr(stopping, "_signum", None)
+    previous = signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGTERM, stopping._raise_interrupt)
+    try:
+        inside_h5py = types.SimpleNamespace(f_globals={"__name__": "h5py._hl.files"}, f_back=None)
+        stopping._raise_interrupt(signal.SIGTERM, inside_h5py)  # not raised there
+        assert stopping.stop_requested() and not stopping._raised
+        with pytest.raises(KeyboardInterrupt, match="signal 15"):
+            for _ in range(200):  # the signal comes again after RETRY_S, and lands here
+                time.sleep(0.01)
+        assert stopping._raised and stopping.interrupt_exit_code() == 143
+        stopping._raise_interrupt(signal.SIGINT, None)  # later signals: the stop is under way
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_path, monkeypatch):

@@ -458,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--refine-tolerance", type=float, default=None, help="smallest x gap to bisect (default 0.02)")
     sw.add_argument("--target-particles", type=int, default=None,
                     help="N_t: each run gets N = N_t (1 + M_i/M_t) particles, the particle mass of N_t target "
-                         "particles (raised where the impactor would have fewer than N_SPH); excludes --particles")
+                         "particles (raised where the impactor would have fewer than N_SPH + 1); excludes --particles")
     sw.add_argument("--start-factor", type=float, default=None,
                     help="start each run at least this many r_min apart (t_end lengthened by the extra approach; "
                          "0: always at --separation)")

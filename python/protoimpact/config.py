@@ -22,7 +22,8 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 from .polytrope import validate_gamma
 
 __all__ = ["RunConfig", "load_config", "read_toml", "dump_toml", "ConfigError", "MAX_PARTICLES", "MAX_SNAPSHOTS",
-           "MAX_SEPARATION", "particle_split", "minimum_particles"]
+           "MAX_SEPARATION", "particle_split", "minimum_particles",
+           "least_body_particles"]
 
 
 #: More snapshots than this is a mistake (the paper writes 15; 10,000 of 2,120 particles are 2 GB).
@@ -49,15 +50,24 @@ def particle_split(n: int, mass_ratio: float) -> tuple[int, int]:
     return n_t, n - n_t
 
 
+def least_body_particles(n_sph: float) -> int:
+    """The fewest particles a body may have: N_SPH neighbours besides each particle (eq. 5), the
+    engine's own rule (:func:`protoimpact.engine.least_particles`), which refuses a body with fewer."""
+    from .engine import least_particles
+
+    return least_particles(n_sph)
+
+
 def minimum_particles(mass_ratio: float, n_sph: float) -> int | None:
-    """The smallest N that gives the impactor N_SPH particles (N_i ≈ N q/(1+q)), or None when
-    the mass ratio is too small for any N a float can split (1 + q rounds to 1)."""
+    """The smallest N whose impactor (N_i ≈ N q/(1+q)) has :func:`least_body_particles`, or None
+    when the mass ratio is too small for any N a float can split (1 + q rounds to 1)."""
     q = mass_ratio
+    least = least_body_particles(n_sph)
 
     def enough(n: int) -> bool:  # N_i(N) never decreases with N: bisect
-        return particle_split(n, q)[1] >= n_sph
+        return particle_split(n, q)[1] >= least
 
-    low, high = 0, int((n_sph + 1.0) * (1.0 + q) / q) + 2
+    low, high = 0, int((least + 1.0) * (1.0 + q) / q) + 2
     if not enough(high):
         return None
     while high - low > 1:
@@ -175,12 +185,13 @@ class RunConfig:
         if not 1 <= self.far_ratio <= 1024:
             raise ConfigError(f"far_ratio must be in 1..1024, got {self.far_ratio}")
         n_t, n_i = self.particle_split()
-        if n_i < self.n_sph:
+        if n_i < least_body_particles(self.n_sph):
             enough = self.minimum_particles()
             advice = (f"use at least {enough} particles" if enough is not None and enough <= MAX_PARTICLES else
                       f"no particle number up to {MAX_PARTICLES:,} does at M_i/M_t = {self.mass_ratio:g}")
             raise ConfigError(f"particles = {self.particles} gives the impactor {n_i} particles, fewer than "
-                              f"N_SPH = {self.n_sph:g}: {advice}")
+                              f"N_SPH + 1 = {least_body_particles(self.n_sph)} (N_SPH = {self.n_sph:g} neighbours "
+                              f"besides each, eq. 5): {advice}")
 
         try:  # the bodies (SPEC §2) and their orbit (SPEC §3) must exist: checked here, before any work
             self.encounter()
@@ -199,7 +210,7 @@ class RunConfig:
         return particle_split(self.particles if n is None else n, self.mass_ratio)
 
     def minimum_particles(self) -> int | None:
-        """The smallest N that gives the impactor N_SPH particles (see :func:`minimum_particles`)."""
+        """The smallest N whose impactor is a valid body (see :func:`minimum_particles`)."""
         return minimum_particles(self.mass_ratio, self.n_sph)
 
     # ------------------------------------------------------------------------------------

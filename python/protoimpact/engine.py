@@ -32,6 +32,12 @@ ARRAY_NAMES = (
 )
 
 
+def least_particles(n_sph: float) -> int:
+    """The fewest particles a simulation with hydro (a body) may have: N_SPH neighbours besides each
+    particle (eq. 5); fewer are refused."""
+    return int(_core.least_particles(float(n_sph)))
+
+
 def parameters() -> list[tuple[str, str, Any, str]]:
     """The engine's parameters: (name, kind, default, meaning) for each."""
     return [tuple(p) for p in _core.parameters()]

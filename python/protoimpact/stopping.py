@@ -4,7 +4,13 @@ The handler raises KeyboardInterrupt, the path on which a run writes its checkpo
 before it stops, and it also remembers the request: Python drops an exception raised while it runs
 a weakref or ``__del__`` callback, so a signal that lands there would otherwise be lost and the run
 would go on.  The run loop asks :func:`stop_requested` after every step.  Signals after the first
-are ignored: the stop they ask for is under way.  A command stopped so exits with the shell's
+are ignored: the stop they ask for is under way.
+
+A signal that lands inside h5py is not raised there: h5py's compiled lock cannot pass an exception
+raised in its calls on ("FastRLock.__exit__ returned a result with an exception set", a SystemError
+that would mark the run failed instead of interrupted, and could leave a file half written).  The
+request is kept and the signal delivered again to the main thread every RETRY_S seconds until it
+lands outside h5py.  A command stopped so exits with the shell's
 code for the signal, 128 + its number: 130 for SIGINT (Ctrl-C), 143 for SIGTERM.
 """
 
@@ -13,7 +19,12 @@ from __future__ import annotations
 __all__ = ["stop_cleanly_on_signals", "stop_requested", "interrupt_exit_code"]
 
 _requested = False
+_raised = False  # the KeyboardInterrupt of the request has been raised
 _signum: int | None = None  # the signal that asked for the stop
+#: how soon a signal that landed inside h5py is delivered again [s]
+RETRY_S = 0.05
+#: modules an exception must not be raised inside (see the module docstring)
+_UNINTERRUPTIBLE = ("h5py",)
 
 
 def stop_requested() -> bool:
@@ -29,15 +40,40 @@ def interrupt_exit_code() -> int:
     return 128 + (_signum or signal.SIGINT)
 
 
+def _inside_uninterruptible(frame) -> bool:
+    """Whether the main thread, interrupted at ``frame``, is running code of _UNINTERRUPTIBLE."""
+    while frame is not None:
+        name = frame.f_globals.get("__name__", "")
+        if any(name == m or name.startswith(m + ".") for m in _UNINTERRUPTIBLE):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _deliver_again(signum: int) -> None:
+    import signal
+    import threading
+
+    main = threading.main_thread().ident
+    timer = threading.Timer(RETRY_S, signal.pthread_kill, (main, signum))
+    timer.daemon = True
+    timer.start()
+
+
 def _raise_interrupt(signum, frame):
-    global _requested, _signum
-    if _requested:
+    global _requested, _raised, _signum
+    if _raised:
         # already stopping: a second signal (Ctrl-C reaches a sweep's workers, and then the sweep's
         # own SIGTERM) must not break off the checkpoint the first one is writing
         return
-    _requested = True
-    _signum = int(signum)
-    raise KeyboardInterrupt(f"signal {signum}")
+    if not _requested:
+        _requested = True
+        _signum = int(signum)
+    if _inside_uninterruptible(frame):
+        _deliver_again(_signum)
+        return
+    _raised = True
+    raise KeyboardInterrupt(f"signal {_signum}")
 
 
 def stop_cleanly_on_signals() -> None:

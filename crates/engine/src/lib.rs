@@ -24,4 +24,4 @@ pub use eos::{Eos, Polytrope};
 pub use error::{EngineError, Result};
 pub use params::{schema, GravityMethod, GravityParams, Kind, NeighbourCount, Params, Spec, SphParams, StepParams, TreeParams, Value};
 pub use particles::{Fields, Particles, Vec3};
-pub use simulation::{evaluate, hydro_accelerations, snapshot_hydro, Checkpoint, Simulation, Timers};
+pub use simulation::{evaluate, hydro_accelerations, least_particles, snapshot_hydro, Checkpoint, Simulation, Timers};

@@ -193,14 +193,19 @@ pub struct Simulation {
     work: Workspace,
 }
 
-/// With hydro, every particle must be able to find its N_SPH neighbours (eq. 5): with fewer
-/// particles, h would grow every step without bound.
+/// The fewest particles a body or a run with hydro may have: every particle must find N_SPH
+/// neighbours besides itself (eq. 5), or h would grow every step without bound.  Python's
+/// configuration checks (`protoimpact.config.minimum_particles`) take this number from here.
+pub fn least_particles(n_sph: f64) -> usize {
+    (n_sph + 1.0).ceil() as usize
+}
+
 fn check_enough_neighbours(n: usize, params: &Params) -> Result<()> {
-    if params.sph.hydro && (n as f64) < params.sph.n_sph + 1.0 {
+    let least = least_particles(params.sph.n_sph);
+    if params.sph.hydro && n < least {
         return Err(EngineError::invalid(format!(
-            "{n} particles cannot give a particle N_SPH = {} neighbours (eq. 5): give at least {} particles",
-            params.sph.n_sph,
-            params.sph.n_sph.ceil() as usize + 1
+            "{n} particles cannot give a particle N_SPH = {} neighbours (eq. 5): give at least {least} particles",
+            params.sph.n_sph
         )));
     }
     Ok(())

@@ -422,6 +422,12 @@ fn direct_gravity<'py>(
     Ok((array3(py, &acc), PyArray1::from_vec(py, pot)))
 }
 
+/// The fewest particles a body with N_SPH = n_sph may have (the engine's rule, eq. 5).
+#[pyfunction]
+fn least_particles(n_sph: f64) -> usize {
+    engine::least_particles(n_sph)
+}
+
 /// Number of threads the engine's pool uses.
 #[pyfunction]
 fn num_threads() -> usize {
@@ -435,6 +441,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(snapshot_hydro, m)?)?;
     m.add_function(wrap_pyfunction!(direct_gravity, m)?)?;
     m.add_function(wrap_pyfunction!(num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(least_particles, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add("BreakdownError", m.py().get_type::<BreakdownError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

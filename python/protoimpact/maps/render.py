@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..config import particle_split
+from ..config import least_body_particles, particle_split
 from ..polytrope import target_and_impactor
 from ..scaling_laws import merging_boundary_x
 from ..sweep.plan import line_particles
@@ -65,15 +65,28 @@ def _fmt(v, spec=".3g") -> str:
     return "—" if v is None else format(v, spec) if isinstance(v, float) else str(v)
 
 
+def _smallest_impactor_note() -> str:
+    """What the lines do where the paper's particle mass leaves the impactor too few particles."""
+    q = min(PLANES["q"].values)
+    n_t = RESOLUTIONS[2120]
+    least = least_body_particles(32.0)
+    kept = round(n_t * (1 + q)) - n_t
+    n = line_particles(n_t, q, 32.0)
+    target, impactor = particle_split(n, q)
+    high = particle_split(line_particles(RESOLUTIONS[21200], q, 32.0), q)[1]
+    return (f"Where the impactor would get fewer than N_SPH + 1 = {least} particles (N_SPH = 32 neighbours besides "
+            f"each, eq. 5) — M_i/M_t = {q:g} at 2,120 gives it {kept} — N is raised to the smallest that gives it "
+            f"{least} ({n:,} = {target:,} + {impactor}; that line's particles are {target / n_t:.2g} times lighter). "
+            f"At 21,200 the impactor of q = {q:g} has {high} particles.")
+
+
 def _planes_section() -> list[str]:
     lines = ["## The planes", "",
              "Each plane is one sweep: a line over x for every value of its parameter, the other two at the "
              "paper's point (M_i/M_t = 0.06, v∞ = 0, γ = 4), each line refined once at every phase boundary "
              "(Δx = 0.05 there, boundaries ± 0.025). Every line keeps the particle mass of the paper's runs, "
              "1/N_t of M_t: N = N_t (1 + M_i/M_t) with N_t = 2,000 (the 2,120 resolution) or 20,000 (21,200). "
-             "Where the impactor would get fewer than N_SPH = 32 particles — M_i/M_t = 0.01 at 2,120 gives it "
-             "20 — N is raised to the smallest that gives it 32 (3,182 = 3,150 + 32; that line's particles are "
-             "1.6 times lighter). At 21,200 the impactor of q = 0.01 has 200 particles.", "",
+             + _smallest_impactor_note(), "",
              "The bodies follow SPEC §2: the target has M_t = M⊕ and, through K of eq. 16, R_t = R⊕ for every "
              "γ; the impactor has the same K, so R_i = R_t (M_i/M_t)^((γ−2)/(3γ−4)) — at γ = 2 (n = 1) the "
              "radius does not depend on the mass and R_i = R_t. Every γ of the plane is a valid polytrope "

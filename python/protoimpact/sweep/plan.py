@@ -167,8 +167,9 @@ class SweepSpec:
 def line_particles(target_particles: int, mass_ratio: float, n_sph: float) -> int:
     """N = N_t (1 + M_i/M_t) rounded: the particle mass 1/N_t [M_t] of every line with N_t target
     particles (SPEC §2's equal masses; N_t = 20,000 is the paper's 21,200 at M_i/M_t = 0.06).  Where
-    the impactor would get fewer than N_SPH particles (N_t = 2,000 at 0.01 gives it 20), N is raised to
-    the smallest N that gives it N_SPH (3,232 at 0.01): that line's particles are lighter."""
+    the impactor would get fewer than N_SPH + 1 particles, the fewest a body may have (N_t = 2,000 at
+    0.01 gives it 20), N is raised to the smallest N that gives it that many (3,283 = 3,250 + 33 at
+    0.01): that line's particles are lighter."""
     n = int(round(target_particles * (1.0 + mass_ratio)))
     least = minimum_particles(mass_ratio, n_sph)
     return n if least is None or n >= least else least

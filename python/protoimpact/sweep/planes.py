@@ -7,7 +7,7 @@ v_∞ = 0, γ = 4), each a set of lines over x = r_min/(R_t + R_i) run as one sw
 
 Every line keeps the particle mass of the paper's runs, 1/N_t [M_t]: N = N_t (1 + M_i/M_t)
 (:func:`protoimpact.sweep.plan.line_particles`; raised where the impactor would get fewer than
-N_SPH particles).  The bodies follow SPEC §2: the target has M_t = M⊕ and, through K of eq. 16, R_t =
+N_SPH + 1 particles, the fewest a body may have).  The bodies follow SPEC §2: the target has M_t = M⊕ and, through K of eq. 16, R_t =
 R⊕ for every γ; the impactor has the same K, so R_i = R_t (M_i/M_t)^((γ−2)/(3γ−4)) (R_i = R_t at γ = 2).
 
 The x range of a plane reaches past the passing boundary of all its lines.  That boundary follows
