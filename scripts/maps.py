@@ -2,7 +2,7 @@
 collect the results into docs/maps/ and render docs/maps.md.
 
     python scripts/maps.py estimate [--measure]             runs and hours per plane at 2,120 and 21,200
-    python scripts/maps.py run PLANE|all --particles N [--lines V,V] [--workers W] [--threads T]
+    python scripts/maps.py run PLANE|all --particles N [--lines V,V] [--x X,X] [--workers W] [--threads T]
     python scripts/maps.py compare PLANE|all --low N --high N   boundaries and f1, f2 side by side
     python scripts/maps.py collect --particles N [--extra PLANE=DIR ...]   docs/maps/, then docs/maps.md
     python scripts/maps.py render                            docs/maps.md from the committed files
@@ -60,7 +60,7 @@ def _lines(text: str) -> list[float]:
     try:
         return [float(v) for v in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--lines {text!r}: a comma-separated list of numbers") from None
+        raise argparse.ArgumentTypeError(f"{text!r}: not a comma-separated list of numbers") from None
 
 
 def cmd_run(args) -> int:
@@ -69,7 +69,7 @@ def cmd_run(args) -> int:
 
     failed = 0
     for name in _planes(args.plane):
-        spec = plane_spec(name, args.particles, args.lines)
+        spec = plane_spec(name, args.particles, args.lines, args.x)
         out = sweep_folder(name, args.particles)
         adopt = [p for p in [REPRODUCTION_SUMMARY, *(sweep_folder(o, args.particles) / "summary.csv" for o in PLANES
                                                       if o != name)] if p.exists()]
@@ -150,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("plane", choices=planes)
     r.add_argument("--particles", type=_resolution, required=True)
     r.add_argument("--lines", type=_lines, help="only these values of the plane's parameter")
+    r.add_argument("--x", type=_lines, help="only these x on each line, not refined (a resolution's spot checks)")
     r.add_argument("--workers", type=int, help="local processes (default: cores / threads)")
     r.add_argument("--threads", type=int, help="engine threads per run (default: the sweep's)")
     r.set_defaults(func=cmd_run)

@@ -12,7 +12,8 @@ from protoimpact.encounter import make_encounter
 from protoimpact.paper import IV_V_BRACKET
 from protoimpact.polytrope import Polytrope, polytropic_k
 from protoimpact.sweep import planes
-from protoimpact.sweep.plan import PRESETS, REPRODUCTION_X, SweepSpec, config_for, expand_grid, line_particles
+from protoimpact.sweep.plan import (PRESETS, REPRODUCTION_X, SweepSpec, config_for, expand_grid, line_particles,
+                                   run_folder_name)
 
 
 @pytest.mark.parametrize("n_t", [2000, 20000])
@@ -104,6 +105,18 @@ def test_a_chosen_line_must_be_on_the_plane():
     assert planes.plane_spec("q", 2120, lines=[0.06, 1]).mass_ratio == (0.06, 1.0)
     with pytest.raises(ValueError, match="no line at 0.07"):
         planes.plane_spec("q", 2120, lines=[0.07])
+
+
+def test_spot_points_are_the_whole_planes_runs_and_share_its_folder():
+    spot = planes.plane_spec("gamma", 21200, lines=[2.0], x=[0.55, 0.5, 0.55])
+    whole = planes.plane_spec("gamma", 21200)
+    assert spot.x == (0.5, 0.55) and spot.gamma == (2.0,) and spot.refine_depth == 0 and whole.refine_depth == 1
+    assert spot.base_digest() == whole.base_digest()  # one sweep folder takes both
+    for x in spot.x:
+        assert run_folder_name(config_for(spot, x, 0.06, 0.0, 2.0)) == run_folder_name(config_for(whole, x, 0.06, 0.0, 2.0))
+    for bad in ([], [0.5, -1.0], [math.nan]):
+        with pytest.raises(ValueError, match="x points of plane gamma"):
+            planes.plane_spec("gamma", 21200, x=bad)
 
 
 def test_the_rules_count_in_the_sweep_digest_and_are_checked():

@@ -117,14 +117,21 @@ def map_presets() -> dict[str, dict[str, Any]]:
     return {f"map-{name}": _settings(plane, RESOLUTIONS[2120], plane.values) for name, plane in PLANES.items()}
 
 
-def plane_spec(name: str, particles: int, lines: list[float] | None = None, **run_options: Any):
+def plane_spec(name: str, particles: int, lines: list[float] | None = None, x: list[float] | None = None,
+               **run_options: Any):
     """The sweep of plane ``name`` at the resolution of ``particles`` (N at the paper's mass ratio),
-    all its lines or the chosen ones; ``run_options`` override the run options (e.g. t_end)."""
+    all its lines or the chosen ones; ``x``: only these points of each line, not refined (spot checks
+    of a resolution, whose runs a later whole plane in the same folder adopts); ``run_options``
+    override the run options (e.g. t_end)."""
     from ..config import RunConfig, from_dict
     from .plan import SPEC_KEYS, SweepSpec
 
     plane = PLANES[name]
     settings = {**_settings(plane, target_particles_for(particles), line_points(plane, lines)), **run_options}
+    if x is not None:
+        if not x or not all(math.isfinite(v) and v > 0 for v in x):
+            raise ValueError(f"x points of plane {name} must be positive numbers, got {x}")
+        settings.update(x=tuple(sorted(set(x))), refine_depth=0)
     grid = {k: tuple(settings.pop(k)) for k in ("x", "mass_ratio", "vinf", "gamma")}
     spec_keys = {k: settings.pop(k) for k in SPEC_KEYS if k in settings}
     return SweepSpec(base=from_dict({**RunConfig().to_dict(), **settings}, f"plane {name}"), **grid, **spec_keys)
