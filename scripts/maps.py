@@ -4,6 +4,7 @@ collect the results into docs/maps/ and render docs/maps.md.
     python scripts/maps.py estimate [--measure]             runs and hours per plane at 2,120 and 21,200
     python scripts/maps.py run PLANE|all --particles N [--lines V,V] [--x X,X] [--workers W] [--threads T]
     python scripts/maps.py compare PLANE|all --low N --high N   boundaries and f1, f2 side by side
+    python scripts/maps.py resolution --low N --high N      every point run at both, and its brackets
     python scripts/maps.py collect --particles N [--extra PLANE=DIR ...]   docs/maps/, then docs/maps.md
     python scripts/maps.py render                            docs/maps.md from the committed files
 
@@ -24,7 +25,7 @@ import time
 from pathlib import Path
 
 from protoimpact.maps.collect import collect, done_rows, plane_groups
-from protoimpact.maps.compare import compare_lines, format_comparison
+from protoimpact.maps.compare import compare_lines, compare_points, format_comparison, format_points
 from protoimpact.maps.estimate import COSTS, Cost, adopted_folders, estimate
 from protoimpact.maps.render import render as render_document
 from protoimpact.sweep.planes import PLANES, RESOLUTIONS, plane_spec
@@ -88,6 +89,48 @@ def cmd_compare(args) -> int:
         low, high = (plane_groups(name, done_rows([sweep_folder(name, n)])) for n in (args.low, args.high))
         print(f"plane {name}: {args.low:,} against {args.high:,} particles")
         print(format_comparison(compare_lines(low, high), f"{args.low:,}", f"{args.high:,}"))
+    return 0
+
+
+def _numbers(row: dict[str, str]) -> dict:
+    """A summary.csv row with its numbers as numbers (blank: None), as the catalogue gives them."""
+    def value(text: str):
+        if text == "":
+            return None
+        try:
+            return int(text) if text.isdigit() else float(text)
+        except ValueError:
+            return text
+    return {k: value(v) for k, v in row.items()}
+
+
+def _rows(particles: int) -> list[dict]:
+    """The finished runs of every plane at a resolution, and at 21,200 the reproduction sweep's (the
+    paper's line)."""
+    import csv
+
+    rows = done_rows([sweep_folder(name, particles) for name in PLANES])
+    if particles == 21200 and REPRODUCTION_SUMMARY.exists():
+        with REPRODUCTION_SUMMARY.open(newline="") as f:
+            rows += [_numbers(r) for r in csv.DictReader(f) if r["status"] == "done"]
+    return rows
+
+
+def cmd_resolution(args) -> int:
+    import json
+
+    low, high = _rows(args.low), _rows(args.high)
+    points = compare_points(low, high)
+    print(f"{args.low:,} against {args.high:,} particles, point by point")
+    print(format_points(points, f"{args.low:,}", f"{args.high:,}"))
+    lines = []
+    for name in PLANES:  # whole lines present at both resolutions (the paper's line, everywhere)
+        lines += [c for c in compare_lines(plane_groups(name, low), plane_groups(name, high))
+                  if c["line"] not in {l["line"] for l in lines}]
+    print(format_comparison(lines, f"{args.low:,}", f"{args.high:,}"))
+    out = RESULTS / f"resolution-{args.low}-{args.high}.json"
+    out.write_text(json.dumps({"low": args.low, "high": args.high, **points, "lines": lines}, indent=1) + "\n")
+    print(out)
     return 0
 
 
@@ -159,6 +202,11 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("--low", type=_resolution, default=2120)
     c.add_argument("--high", type=_resolution, default=21200)
     c.set_defaults(func=cmd_compare)
+    s = sub.add_parser("resolution", help="every point run at both resolutions, side by side; writes "
+                                          "docs/maps/resolution-LOW-HIGH.json")
+    s.add_argument("--low", type=_resolution, default=2120)
+    s.add_argument("--high", type=_resolution, default=21200)
+    s.set_defaults(func=cmd_resolution)
     k = sub.add_parser("collect", help="docs/maps/results.json and figures from the sweeps, then docs/maps.md")
     k.add_argument("--particles", type=_resolution, required=True)
     k.add_argument("--extra", action="append", default=[], metavar="PLANE=DIR",

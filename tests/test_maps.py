@@ -260,3 +260,28 @@ def test_estimate_counts_the_grid_and_leaves_out_adopted_runs():
     adopted = {run_folder_name(c) for c in expand_grid(spec) if c.vinf == 0.0}
     e2 = estimate(spec, COSTS[2120], adopted)
     assert e2["adopted"] == len(plane_x(PLANES["vinf"])) and e2["hours"] < e["hours"]
+
+
+def test_spot_points_stand_beside_the_same_points_and_check_the_brackets():
+    from protoimpact.maps.compare import compare_points, format_points
+
+    def row(x, outcome, particles, m_m, gamma=2.0):
+        return {"x": x, "mass_ratio": 0.06, "vinf": 0.0, "gamma": gamma, "particles": particles,
+                "outcome": outcome, "M_m": m_m, "M_b": 0.0, "M_e": 1.0 - m_m, "M_iso": 0.0}
+
+    low = [row(0.4, "merging", 2120, 1.0), row(0.5, "merging", 2120, 0.9), row(0.55, "multiple impact", 2120, 0.6),
+           row(2.0, "disruption escaping", 2120, 0.1), row(2.25, "trapping", 2120, 0.1),
+           row(0.5, "merging", 2120, 0.9, gamma=4.0)]
+    high = [row(0.5, "multiple impact", 21200, 0.7), row(0.55, "multiple impact", 21200, 0.5),
+            row(2.0, "disruption escaping", 21200, 0.1), row(2.25, "trapping", 21200, 0.12), row(3.0, "passing", 21200, 0)]
+    c = compare_points(low, high)
+    assert [(p["x"], p["outcome"], p["same"]) for p in c["points"]] == [
+        (0.5, ("merging", "multiple impact"), False), (0.55, ("multiple impact", "multiple impact"), True),
+        (2.0, ("disruption escaping",) * 2, True), (2.25, ("trapping",) * 2, True)]  # x = 3 has no low run
+    assert c["points"][0]["differences"]["M_m"] == pytest.approx(-0.2)
+    # [0.4, 0.5] lacks its high 0.4; [0.5, 0.55] moved (0.5 is no longer merging); [0.55, 2.0] and
+    # [2.0, 2.25] kept; the γ = 4 line has one low run, no bracket
+    assert [(b["between"], b["agree"]) for b in c["brackets"]] == [([0.5, 0.55], False), ([0.55, 2.0], True),
+                                                                   ([2.0, 2.25], True)]
+    text = format_points(c, "2,120", "21,200")
+    assert "boundary moved out of it" in text and "boundary in the same interval" in text

@@ -2,14 +2,23 @@
 phase boundaries and f₁, f₂ side by side.  A boundary agrees when the two intervals x ± (half the
 gap) overlap, |x_low − x_high| ≤ u_low + u_high — each resolution's boundary known only to its own
 half spacing; the lower resolution is enough for a plane when every boundary of every line compared
-agrees (and each line has the same sequence of phases)."""
+agrees (and each line has the same sequence of phases).
+
+Where the higher resolution has only some points of a line (spot checks), :func:`compare_points`
+puts each beside the lower resolution's run at the same point, and checks each bracket of the
+lower resolution — two x neighbours of different outcome — whose both ends were run again: the
+boundary lies in the same interval at both resolutions (agrees within the half spacing) when both
+ends keep their outcomes."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["compare_lines", "verdict", "format_comparison"]
+__all__ = ["compare_lines", "compare_points", "verdict", "format_comparison", "format_points"]
+
+#: the mass fractions put side by side at each point
+POINT_FRACTIONS = ("M_m", "M_b", "M_e", "M_iso")
 
 
 def _match(low: list[dict], high: list[dict]) -> list[tuple[dict | None, dict | None]]:
@@ -74,4 +83,55 @@ def format_comparison(comparison: Sequence[dict[str, Any]], low_label: str, high
     lines.append("no line in both: nothing compared" if v is None else
                  f"{low_label} is enough: every boundary agrees within its own half spacing" if v else
                  f"{low_label} is not enough: use {high_label} (or finer)")
+    return "\n".join(lines)
+
+
+def _line_key(r) -> tuple[float, float, float]:
+    return (float(r["mass_ratio"]), float(r["vinf"]), float(r["gamma"]))
+
+
+def compare_points(low: Sequence[dict[str, Any]], high: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    """The finished runs ``high`` beside the runs ``low`` at the same (line, x) (catalogue rows or
+    summary rows: x, mass_ratio, vinf, gamma, particles, outcome and POINT_FRACTIONS), and the
+    brackets of ``low`` whose both ends ``high`` has (module docstring)."""
+    def by_point(rows):
+        out: dict[tuple, dict] = {}
+        for r in rows:
+            out.setdefault((*_line_key(r), round(float(r["x"]), 9)), r)
+        return out
+
+    lows, highs = by_point(low), by_point(high)
+    points = []
+    for key in sorted(set(lows) & set(highs)):
+        a, b = lows[key], highs[key]
+        points.append({"line": key[:3], "x": key[3], "particles": (int(a["particles"]), int(b["particles"])),
+                       "outcome": (a["outcome"], b["outcome"]), "same": a["outcome"] == b["outcome"],
+                       "differences": {f: float(b[f]) - float(a[f]) for f in POINT_FRACTIONS}})
+    brackets = []
+    for line in sorted({k[:3] for k in lows}):
+        xs = sorted(k[3] for k in lows if k[:3] == line)
+        for x0, x1 in zip(xs, xs[1:]):
+            ends = [(*line, x0), (*line, x1)]
+            if lows[ends[0]]["outcome"] == lows[ends[1]]["outcome"] or not all(e in highs for e in ends):
+                continue
+            kept = [highs[e]["outcome"] == lows[e]["outcome"] for e in ends]
+            brackets.append({"line": line, "between": [x0, x1],
+                             "low": [lows[e]["outcome"] for e in ends], "high": [highs[e]["outcome"] for e in ends],
+                             "agree": all(kept)})
+    return {"points": points, "brackets": brackets}
+
+
+def format_points(comparison: dict[str, list[dict[str, Any]]], low_label: str, high_label: str) -> str:
+    """:func:`compare_points` as text: a line per point, then the brackets."""
+    lines = [f"{'M_i/M_t':>8}{'v∞/v_esc':>9}{'γ':>5}{'x':>7}   {low_label + ' → ' + high_label:<44}"
+             + "".join(f"{'Δ' + f:>8}" for f in POINT_FRACTIONS)]
+    for p in comparison["points"]:
+        q, v, g = p["line"]
+        lines.append(f"{q:>8g}{v:>9g}{g:>5g}{p['x']:>7g}   {p['outcome'][0] + ' → ' + p['outcome'][1]:<44}"
+                     + "".join(f"{p['differences'][f]:>+8.3f}" for f in POINT_FRACTIONS))
+    for b in comparison["brackets"]:
+        q, v, g = b["line"]
+        lines.append(f"bracket M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g}, x in [{b['between'][0]:g}, "
+                     f"{b['between'][1]:g}]: {' | '.join(b['low'])} at {low_label}, {' | '.join(b['high'])} at "
+                     f"{high_label}: {'boundary in the same interval' if b['agree'] else 'boundary moved out of it'}")
     return "\n".join(lines)

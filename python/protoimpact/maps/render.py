@@ -108,9 +108,10 @@ def _planes_section() -> list[str]:
         xs = plane_x(plane)
         lines += ["", f"### Plane {name}: x × {plane.label}", "",
                   f"x = {', '.join(f'{v:g}' for v in xs)} ({len(xs)} values).", "",
-                  f"| {plane.label} | R_i [R⊕] | (γ−2)/(3γ−4) | n | N at 2,120 | N at 21,200 | x_R (Roche) | "
+                  f"| {plane.label} | R_i [R⊕] | (γ−2)/(3γ−4) | n | "
+                  + "".join(f"N at {n:,} | " for n in RESOLUTIONS) + "x_R (Roche) | "
                   + " | ".join(f"{LAW_NAMES[law]} x" for law in LAWS) + " |",
-                  "|" + "---|" * (7 + len(LAWS))]
+                  "|" + "---|" * (5 + len(RESOLUTIONS) + len(LAWS))]
         for row in body_table(plane):
             q = row["mass_ratio"]
             target, impactor = target_and_impactor(1.0, q, row["gamma"])
@@ -138,6 +139,54 @@ def _cost_section(reproduction_summary: Path | None) -> list[str]:
             e = estimate(spec, cost, adopted_folders(spec, reproduction_summary))
             lines.append(f"| {name} | {particles:,} | {e['grid']} | {e['refinement']} | {e['adopted']} | {e['runs']} | "
                          f"{e['hours']:.1f} |")
+    return lines
+
+
+def _resolution_section(results: Path) -> list[str]:
+    """The resolution comparisons (``python scripts/maps.py resolution``): per pair of resolutions the
+    brackets run at both, and the lines run whole at both."""
+    files = sorted(results.glob("resolution-*-*.json"), key=lambda p: tuple(int(v) for v in p.stem.split("-")[1:]))
+    if not files:
+        return []
+    lines = ["## The resolution", "",
+             "Which resolution the maps need, from measurement (`python scripts/maps.py resolution --low N --high "
+             "N`): points of the lower resolution's lines run again at the higher. A bracket — two x neighbours of "
+             "different outcome at the lower resolution — keeps its boundary when both ends keep their outcomes; "
+             "a line run whole at both compares boundary by boundary, agreeing within the sum of the two half "
+             "spacings. The 21,200-particle paper line is the reproduction sweep's (0.1.0, Courant factor 0.3; "
+             "docs/reproduction.md)."]
+    for path in files:
+        data = json.loads(path.read_text())
+        low, high = f"{data['low']:,}", f"{data['high']:,}"
+        kept = sum(b["agree"] for b in data["brackets"])
+        lines += ["", f"### {low} against {high} particles", "",
+                  f"{len(data['points'])} points run at both; {kept} of {len(data['brackets'])} brackets keep "
+                  "their boundary.", "",
+                  f"| M_i/M_t | v∞/v_esc | γ | x | outcome at {low} | at {high} | ΔM_m | ΔM_b | ΔM_e | Δisolated |",
+                  "|" + "---|" * 10]
+        for p in data["points"]:
+            q, v, g = p["line"]
+            d = p["differences"]
+            lines.append(f"| {q:g} | {v:g} | {g:g} | {p['x']:g} | {p['outcome'][0]} | {p['outcome'][1]} | "
+                         + " | ".join(f"{d[f]:+.3f}" for f in ("M_m", "M_b", "M_e", "M_iso")) + " |")
+        if data["brackets"]:
+            lines += ["", f"| M_i/M_t | v∞/v_esc | γ | bracket | at {low} | at {high} | boundary |", "|" + "---|" * 7]
+            for b in data["brackets"]:
+                q, v, g = b["line"]
+                lines.append(f"| {q:g} | {v:g} | {g:g} | {b['between'][0]:g} – {b['between'][1]:g} | "
+                             f"{' → '.join(b['low'])} | {' → '.join(b['high'])} | "
+                             f"{'kept' if b['agree'] else 'moved'} |")
+        for c in data["lines"]:
+            q, v, g = c["line"]
+            lines += ["", f"The whole line M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g} at both:", "",
+                      f"| boundary | {low} | {high} | agree |", "|---|---|---|---|"]
+            for b in c["boundaries"]:
+                cell = lambda x, u: "—" if x is None else f"{x:.3f} ± {u:.3f}"  # noqa: E731
+                lines.append(f"| {b['states'].replace(' | ', ' → ')} | {cell(b['low'], b['low_uncertainty'])} | "
+                             f"{cell(b['high'], b['high_uncertainty'])} | {'yes' if b['agree'] else 'no'} |")
+            for m, fs in c["factors"].items():
+                lines.append(f"| f₁, f₂ ({m}) | {fs['f1'][0]:.3f}, {fs['f2'][0]:.3f} | {fs['f1'][1]:.3f}, "
+                             f"{fs['f2'][1]:.3f} | |")
     return lines
 
 
@@ -194,7 +243,9 @@ def render(results: Path, reproduction_summary: Path | None = None) -> str:
              "collresolve, which implements them, does not build from its source distribution; ours are "
              "tested against its library built from its repository.", "", "## How the maps are made", "",
              COMMANDS, ""]
-    lines += _planes_section() + [""] + _cost_section(reproduction_summary) + ["", "## Results"]
+    lines += _planes_section() + [""] + _cost_section(reproduction_summary)
+    resolution = _resolution_section(results)
+    lines += (["", *resolution] if resolution else []) + ["", "## Results"]
     groups = data.get("groups", [])
     if not groups:
         lines += ["", NOT_RUN]

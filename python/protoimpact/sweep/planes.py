@@ -32,8 +32,9 @@ __all__ = ["Plane", "PLANES", "PAPER_POINT", "RESOLUTIONS", "START_FACTOR", "REF
 
 #: the paper's point (M_i/M_t, v_∞/v_esc, γ): on every plane
 PAPER_POINT = {"mass_ratio": 0.06, "vinf": 0.0, "gamma": 4.0}
-#: resolutions named by their particle number at the paper's mass ratio → N_t
-RESOLUTIONS = {2120: 2000, 21200: 20000}
+#: resolutions named by their particle number at the paper's mass ratio → N_t (6,360 between the
+#: two: a candidate where 2,120 is not enough and 21,200 costs ten times as much)
+RESOLUTIONS = {2120: 2000, 6360: 6000, 21200: 20000}
 #: no map run starts closer than this many r_min (the paper's x = 2.5 starts 1.34 r_min away)
 START_FACTOR = 1.3
 #: bisection levels at phase boundaries: from the 0.1 grid to Δx = 0.05 (boundaries ± 0.025)
