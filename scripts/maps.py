@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from protoimpact.maps.collect import collect, done_rows, plane_groups
-from protoimpact.maps.compare import compare_lines, compare_points, format_comparison, format_points
+from protoimpact.maps.compare import compare_lines, compare_points, format_comparison, format_points, is_whole
 from protoimpact.maps.estimate import COSTS, Cost, adopted_folders, estimate
 from protoimpact.maps.render import render as render_document
 from protoimpact.sweep.planes import PLANES, RESOLUTIONS, plane_spec
@@ -124,9 +124,9 @@ def cmd_resolution(args) -> int:
     print(f"{args.low:,} against {args.high:,} particles, point by point")
     print(format_points(points, f"{args.low:,}", f"{args.high:,}"))
     lines = []
-    for name in PLANES:  # whole lines present at both resolutions (the paper's line, everywhere)
-        lines += [c for c in compare_lines(plane_groups(name, low), plane_groups(name, high))
-                  if c["line"] not in {l["line"] for l in lines}]
+    for name in PLANES:  # lines run whole at both resolutions (the paper's line, everywhere)
+        whole = [[g for g in plane_groups(name, rows) if is_whole(g)] for rows in (low, high)]
+        lines += [c for c in compare_lines(*whole) if c["line"] not in {l["line"] for l in lines}]
     print(format_comparison(lines, f"{args.low:,}", f"{args.high:,}"))
     out = RESULTS / f"resolution-{args.low}-{args.high}.json"
     out.write_text(json.dumps({"low": args.low, "high": args.high, **points, "lines": lines}, indent=1) + "\n")

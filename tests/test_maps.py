@@ -285,3 +285,13 @@ def test_spot_points_stand_beside_the_same_points_and_check_the_brackets():
                                                                    ([2.0, 2.25], True)]
     text = format_points(c, "2,120", "21,200")
     assert "boundary moved out of it" in text and "boundary in the same interval" in text
+
+
+def test_a_line_is_whole_only_with_every_x_of_the_core_grid():
+    from protoimpact.maps.compare import is_whole
+    from protoimpact.sweep.planes import CORE_X
+
+    line = {"runs": [{"x": x} for x in CORE_X + (0.725, 3.0)]}
+    assert is_whole(line)
+    assert not is_whole({"runs": [{"x": x} for x in CORE_X if x != 1.3]})
+    assert not is_whole({"runs": [{"x": 0.5}, {"x": 0.55}]})  # spot checks

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["compare_lines", "compare_points", "verdict", "format_comparison", "format_points"]
+__all__ = ["compare_lines", "compare_points", "is_whole", "verdict", "format_comparison", "format_points"]
 
 #: the mass fractions put side by side at each point
 POINT_FRACTIONS = ("M_m", "M_b", "M_e", "M_iso")
@@ -84,6 +84,16 @@ def format_comparison(comparison: Sequence[dict[str, Any]], low_label: str, high
                  f"{low_label} is enough: every boundary agrees within its own half spacing" if v else
                  f"{low_label} is not enough: use {high_label} (or finer)")
     return "\n".join(lines)
+
+
+def is_whole(group: dict[str, Any]) -> bool:
+    """Whether a line's group (:func:`protoimpact.maps.lines.line_results`) has every x of the maps'
+    core grid (the paper's x values, ``protoimpact.sweep.planes.CORE_X``): a line, not spot checks,
+    whose boundaries can be compared."""
+    from ..sweep.planes import CORE_X
+
+    have = {round(r["x"], 9) for r in group["runs"]}
+    return all(round(x, 9) in have for x in CORE_X)
 
 
 def _line_key(r) -> tuple[float, float, float]:
