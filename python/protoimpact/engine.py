@@ -211,6 +211,11 @@ class Simulation:
         """Kinetic, internal, gravitational and total energy; momentum; angular momentum."""
         return self._sim.diagnostics()
 
+    def list_bytes(self) -> tuple[int, int]:
+        """(bytes the neighbour lists use, bytes their buffers hold): the lists are kept from one
+        step to the next, and what they hold is the engine's largest working memory."""
+        return tuple(self._sim.list_bytes())
+
     def timers(self) -> dict[str, float]:
         """Seconds spent per phase since the last ``reset_timers``."""
         return self._sim.timers()

@@ -74,6 +74,22 @@ impl GroupLists {
     pub fn is_empty(&self) -> bool {
         self.lens.is_empty()
     }
+    /// Gives back what the buffers hold beyond twice their use (and a page of slack): a group's
+    /// buffers are reused for other particles every step, and without this each keeps the
+    /// largest lists any group of its slot ever had — 7 times what the lists use, 22 MiB at
+    /// 21,200 particles, half a run's memory.  Twice the use keeps reallocations rare.
+    fn release_excess(&mut self) {
+        const SLACK: usize = 1024;
+        fn trim<T>(v: &mut Vec<T>) {
+            if v.capacity() > 2 * v.len() + SLACK {
+                v.shrink_to(2 * v.len() + SLACK / 2);
+            }
+        }
+        trim(&mut self.offsets);
+        trim(&mut self.lens);
+        trim(&mut self.indices);
+    }
+
     fn clear(&mut self, start: usize) {
         self.start = start;
         self.offsets.clear();
@@ -99,6 +115,15 @@ impl NeighbourLists {
     pub fn of(&self, j: usize) -> &[u32] {
         let g = self.groups.partition_point(|g| g.start <= j) - 1;
         self.groups[g].of(j - self.groups[g].start)
+    }
+    /// Bytes the lists use now and bytes their buffers hold (kept from one step to the next).
+    pub fn bytes(&self) -> (usize, usize) {
+        let word = std::mem::size_of::<u32>();
+        self.groups.iter().fold((0, 0), |(used, held), g| {
+            let len = g.offsets.len() + g.lens.len() + g.indices.len();
+            let cap = g.offsets.capacity() + g.lens.capacity() + g.indices.capacity();
+            (used + len * word, held + cap * word)
+        })
     }
     /// Number of listed pairs (without the padding).
     pub fn total(&self) -> usize {
@@ -411,6 +436,7 @@ pub fn build(
                     i = sub.next as usize;
                 }
             });
+            out.release_excess();
             if stored.fetch_add(listed, Ordering::Relaxed) + listed > budget {
                 over_budget.store(true, Ordering::Relaxed);
             }
@@ -475,6 +501,34 @@ mod tests {
         let (mut lists, mut rho, mut ns, mut n2) = (NeighbourLists::default(), vec![0.0; n], vec![0; n], vec![0; n]);
         build(tree, p, count_factor, budget, &mut lists, &mut rho, &mut ns, &mut n2)?;
         Ok((lists, rho, ns, n2))
+    }
+
+    /// Lists reused after a step with far longer ones (h tripled: ~27 times the pairs) hold
+    /// what the release rule allows — twice their use and the slack per buffer — not the long
+    /// lists' memory, and are the lists a fresh build gives.
+    #[test]
+    fn reused_lists_give_back_what_a_longer_step_took() {
+        let (mut p, tree) = sorted_with_tree(6000, 3);
+        let n = p.len();
+        let (mut lists, mut rho, mut ns, mut n2) = (NeighbourLists::default(), vec![0.0; n], vec![0; n], vec![0; n]);
+        let h = p.h.clone();
+        p.h.iter_mut().for_each(|x| *x *= 3.0);
+        let tree_wide = {
+            let (_, keys) = morton_order(&p.pos);
+            Tree::build(&p, &keys, 8, 32)
+        };
+        build(&tree_wide, &p, 2.0, usize::MAX, &mut lists, &mut rho, &mut ns, &mut n2).unwrap();
+        let (_, wide_held) = lists.bytes();
+        p.h = h;
+        build(&tree, &p, 2.0, usize::MAX, &mut lists, &mut rho, &mut ns, &mut n2).unwrap();
+        let (used, held) = lists.bytes();
+        let slack = lists.groups.len() * 3 * 1024 * std::mem::size_of::<u32>();
+        assert!(held <= 2 * used + slack, "held {held} bytes for {used} used (slack {slack})");
+        assert!(held < wide_held / 4, "held {held} after {wide_held}");
+        let (fresh, ..) = build_all(&tree, &p, 2.0, usize::MAX).unwrap();
+        for j in 0..n {
+            assert_eq!(lists.of(j), fresh.of(j), "particle {j}");
+        }
     }
 
     /// Lists, counts (within c·h and within 2h) and density against brute force over all

@@ -603,6 +603,11 @@ impl Simulation {
         Ok(())
     }
 
+    /// Bytes the neighbour lists use, and bytes their buffers hold.
+    pub fn list_bytes(&self) -> (usize, usize) {
+        self.work.lists.bytes()
+    }
+
     pub fn diagnostics(&self) -> Diagnostics {
         diagnostics::compute(&self.particles, &self.fields, self.eos.as_ref(), self.params.sph.hydro, self.params.gravity.enabled)
     }

@@ -303,6 +303,11 @@ impl Simulation {
         Ok(out)
     }
 
+    /// Bytes the neighbour lists use now, and bytes their buffers hold across steps.
+    fn list_bytes(&self) -> (usize, usize) {
+        self.inner.list_bytes()
+    }
+
     fn timers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = self.inner.timers;
         let out = PyDict::new(py);
