@@ -192,6 +192,15 @@ def test_least_particles_is_where_the_engine_starts_to_accept_a_body():
     assert len(engine.Simulation(*ball(least), gamma=4.0, K=K4)) == least
 
 
+def test_list_bytes_are_what_the_lists_hold():
+    sim = engine.Simulation(*ball(200), gamma=4.0, K=K4)
+    sim.step(2)
+    used, held = sim.list_bytes()
+    # each particle's list: its neighbours padded to 8 lanes, and an offset and a length (4 bytes each)
+    lists = sum(int(np.ceil(c / 8.0)) * 8 for c in sim.array("n_2h"))
+    assert 4 * (lists + 2 * 200) <= used <= held  # (lists reach at least 2h: n_2h is a lower bound)
+
+
 @pytest.mark.parametrize("case", ["huge h", "coincident"])
 def test_neighbour_lists_growing_as_n_squared_are_refused_not_an_allocation_abort(case):
     """Every particle listing every other (N² entries: 40 GB at 100,000 particles) used to
