@@ -244,6 +244,10 @@ def test_resolution_comparison_agrees_within_the_half_spacings():
     far = [group([("merging", "multiple impact", 0.75, 0.025), ("multiple impact", "passing", 1.95, 0.025)])]
     assert verdict(compare_lines(near, high)) is True   # |0.0375| ≤ 0.0375, |0.05| ≤ 0.075
     assert verdict(compare_lines(far, high)) is False   # |0.0875| > 0.0375
+    # intervals that touch: [0.85, 0.9] and [0.9, 0.925], as their midpoints and half gaps come out
+    touching_low = [group([("merging", "multiple impact", (0.85 + 0.9) / 2, (0.9 - 0.85) / 2)])]
+    touching_high = [group([("merging", "multiple impact", (0.9 + 0.925) / 2, (0.925 - 0.9) / 2)])]
+    assert verdict(compare_lines(touching_low, touching_high)) is True
     missing = [group([("merging", "multiple impact", 0.70, 0.025)])]
     assert verdict(compare_lines(missing, high)) is False  # a boundary the lower resolution lacks
     assert verdict(compare_lines([], high)) is None

@@ -17,6 +17,10 @@ from typing import Any
 
 __all__ = ["compare_lines", "compare_points", "is_whole", "verdict", "format_comparison", "format_points"]
 
+#: intervals that touch agree: midpoints and half gaps of x values on a 0.025 grid differ from
+#: their decimal values by round-off (0.875 ± 0.025 against 0.9125 ± 0.0125 gives 0.0375000000000001
+#: against 0.0375)
+TOUCHING = 1e-9
 #: the mass fractions put side by side at each point
 POINT_FRACTIONS = ("M_m", "M_b", "M_e", "M_iso")
 
@@ -43,7 +47,8 @@ def compare_lines(low: Sequence[dict[str, Any]], high: Sequence[dict[str, Any]])
             continue
         boundaries = []
         for a, b in _match(g_low["boundaries"], g_high["boundaries"]):
-            agree = a is not None and b is not None and abs(a["x"] - b["x"]) <= a["uncertainty"] + b["uncertainty"]
+            agree = (a is not None and b is not None
+                     and abs(a["x"] - b["x"]) <= a["uncertainty"] + b["uncertainty"] + TOUCHING)
             boundaries.append({"states": f"{(a or b)['from']} | {(a or b)['to']}", "low": a and a["x"],
                                "low_uncertainty": a and a["uncertainty"], "high": b and b["x"],
                                "high_uncertainty": b and b["uncertainty"], "agree": agree})
