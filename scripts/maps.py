@@ -13,7 +13,8 @@ M_i/M_t = 0.06 (2120: N_t = 2,000; 21200: N_t = 20,000).  A plane at resolution 
 sweeps/map-PLANE-NN (resumable: run it again after a stop; --lines runs some of its lines, the rest
 can follow in the same folder).  Finished runs of the same configuration elsewhere are adopted, not
 run again: the reproduction sweep's (docs/reproduction/sweep.csv, the paper's line at 21,200) and the
-other planes' (their summary.csv at the same resolution).
+other planes' (their summary.csv at the same resolution).  `collect` rewrites the planes whose sweep
+folders are here and keeps the committed lines of the others (planes run on different machines).
 """
 
 from __future__ import annotations

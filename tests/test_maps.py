@@ -232,6 +232,23 @@ def test_collect_and_render_a_plane(plane, tmp_path):
     assert render(tmp_path / "maps") == text  # from the files alone, the same every time
 
 
+def test_collecting_one_plane_keeps_the_others(plane, tmp_path):
+    """A plane whose sweep folders are elsewhere keeps the lines an earlier collect wrote; a results
+    file that is not one is refused by name, not overwritten."""
+    from protoimpact.maps.collect import collect
+
+    maps = tmp_path / "maps"
+    first = json.loads(collect(maps, {"vinf": [plane[0]]}, log=lambda m: None).read_text())
+    said = []
+    again = json.loads(collect(maps, {"vinf": [tmp_path / "elsewhere"], "q": [tmp_path / "no-such-sweep"]},
+                               log=said.append).read_text())
+    assert again["groups"] == first["groups"] and len(first["groups"]) == 2
+    assert any("plane vinf: no sweep folder; 2 line(s) kept" in m for m in said)
+    (maps / "results.json").write_text("{not json")
+    with pytest.raises(ValueError, match="results.json: not a results file"):
+        collect(maps, {"vinf": [plane[0]]}, log=lambda m: None)
+
+
 def test_resolution_comparison_agrees_within_the_half_spacings():
     from protoimpact.maps.compare import compare_lines, format_comparison, verdict
 

@@ -4,6 +4,7 @@ its ``plane``) and the planes' figures (PNG).  Catalogues are read read-only (a 
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -48,16 +49,36 @@ def plane_groups(name: str, rows: Sequence[dict[str, Any]]) -> list[dict[str, An
     return sorted(groups, key=lambda g: g[plane.axis])
 
 
+def _committed_groups(results: Path) -> list[dict[str, Any]]:
+    """The groups of an earlier results.json in ``results`` (none if there is none)."""
+    path = results / RESULTS
+    if not path.exists():
+        return []
+    try:
+        return list(json.loads(path.read_text())["groups"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a results file of the maps ({exc}); move it away to collect afresh") from None
+
+
 def collect(results: Path, planes: dict[str, Sequence[Path]], log: Callable[[str], None] = print) -> Path:
     """Writes results.json and the planes' figures into ``results`` from the sweep folders of each
     plane (several folders of one plane — two resolutions are not mixed: give one resolution's
-    folders, e.g. other lattice orientations, which become ensembles); returns results.json."""
+    folders, e.g. other lattice orientations, which become ensembles); returns results.json.
+
+    A plane none of whose folders exists keeps the lines (and figures) an earlier collect wrote:
+    planes are run at different times and places, and collecting one must not erase another."""
     from ..report import INTEGRATION_RULE
 
     results.mkdir(parents=True, exist_ok=True)
     figdir = results / FIGURES
+    committed = _committed_groups(results)
     groups: list[dict[str, Any]] = []
     for name, folders in planes.items():
+        if not any((f / "catalog.sqlite").exists() for f in folders):
+            kept = [g for g in committed if g.get("plane") == name]
+            log(f"plane {name}: no sweep folder; {len(kept)} line(s) kept from {results / RESULTS}")
+            groups += kept
+            continue
         plane_rows = done_rows(folders)
         found = plane_groups(name, plane_rows)
         log(f"plane {name}: {len(found)} line(s), {len(plane_rows)} finished run(s) from "
