@@ -14,7 +14,8 @@ sweeps/map-PLANE-NN (resumable: run it again after a stop; --lines runs some of 
 can follow in the same folder).  Finished runs of the same configuration elsewhere are adopted, not
 run again: the reproduction sweep's (docs/reproduction/sweep.csv, the paper's line at 21,200) and the
 other planes' (their summary.csv at the same resolution).  `collect` rewrites the planes whose sweep
-folders are here and keeps the committed lines of the others (planes run on different machines).
+folders are here and keeps the committed lines of the others (planes run on different machines);
+`resolution` likewise keeps the committed comparison of the lines it has no runs of.
 """
 
 from __future__ import annotations
@@ -26,7 +27,9 @@ import time
 from pathlib import Path
 
 from protoimpact.maps.collect import collect, done_rows, plane_groups
-from protoimpact.maps.compare import compare_lines, compare_points, format_comparison, format_points, is_whole
+from protoimpact.files import write_json_atomic
+from protoimpact.maps.compare import (compare_lines, compare_points, format_comparison, format_points, is_whole,
+                                     merge_comparisons)
 from protoimpact.maps.estimate import COSTS, Cost, adopted_folders, estimate
 from protoimpact.maps.render import render as render_document
 from protoimpact.sweep.planes import PLANES, RESOLUTIONS, plane_spec
@@ -130,7 +133,10 @@ def cmd_resolution(args) -> int:
         lines += [c for c in compare_lines(*whole) if c["line"] not in {l["line"] for l in lines}]
     print(format_comparison(lines, f"{args.low:,}", f"{args.high:,}"))
     out = RESULTS / f"resolution-{args.low}-{args.high}.json"
-    out.write_text(json.dumps({"low": args.low, "high": args.high, **points, "lines": lines}, indent=1) + "\n")
+    comparison = {"low": args.low, "high": args.high, **points, "lines": lines}
+    if out.exists():  # lines whose folders are gone keep their committed comparison
+        comparison = merge_comparisons(json.loads(out.read_text()), comparison)
+    write_json_atomic(out, comparison)
     print(out)
     return 0
 

@@ -271,6 +271,24 @@ def test_resolution_comparison_agrees_within_the_half_spacings():
     assert "2,120 is not enough" in format_comparison(compare_lines(far, high), "2,120", "21,200")
 
 
+def test_a_new_resolution_comparison_keeps_the_lines_it_does_not_compare():
+    from protoimpact.maps.compare import compare_points, merge_comparisons
+
+    def run(q, x, particles, outcome, m_m):
+        return {"mass_ratio": q, "vinf": 0.0, "gamma": 4.0, "x": x, "particles": particles, "outcome": outcome,
+                "M_m": m_m, "M_b": 0.0, "M_e": 1.0 - m_m, "M_iso": 0.0}
+
+    earlier = compare_points([run(0.01, 0.7, 2120, "merging", 1.0), run(0.06, 0.7, 2120, "merging", 0.7)],
+                             [run(0.01, 0.7, 21200, "merging", 0.9), run(0.06, 0.7, 21200, "multiple impact", 0.5)])
+    now = compare_points([run(0.06, 0.7, 2120, "merging", 0.7), run(0.06, 0.8, 2120, "trapping", 0.4)],
+                         [run(0.06, 0.7, 21200, "merging", 0.6), run(0.06, 0.8, 21200, "trapping", 0.45)])
+    merged = merge_comparisons(earlier, now)
+    assert [(p["line"][0], p["x"], p["outcome"][1]) for p in merged["points"]] == [
+        (0.01, 0.7, "merging"), (0.06, 0.7, "merging"), (0.06, 0.8, "trapping")]  # q = 0.06 replaced, 0.01 kept
+    assert math.isclose(merged["points"][1]["differences"]["M_m"], -0.1)
+    assert len(merged["brackets"]) == 1 and merged["brackets"][0]["agree"]
+
+
 def test_estimate_counts_the_grid_and_leaves_out_adopted_runs():
     from protoimpact.maps.estimate import COSTS, estimate
     from protoimpact.sweep.planes import PLANES, plane_spec, plane_x

@@ -136,6 +136,23 @@ def compare_points(low: Sequence[dict[str, Any]], high: Sequence[dict[str, Any]]
     return {"points": points, "brackets": brackets}
 
 
+def merge_comparisons(earlier: dict[str, Any], now: dict[str, Any]) -> dict[str, Any]:
+    """A resolution comparison ``now`` with the entries of an ``earlier`` one (its "points",
+    "brackets" and "lines") kept for the lines ``now`` does not compare: the sweep folders of a
+    line may be gone (nothing binary is kept) while its comparison stands."""
+    compared = {tuple(e["line"]) for part in ("points", "brackets", "lines") for e in now.get(part, [])}
+    merged = dict(now)
+    for part in ("points", "brackets", "lines"):
+        kept = [e for e in earlier.get(part, []) if tuple(e["line"]) not in compared]
+        merged[part] = sorted(kept + list(now.get(part, [])), key=_place)
+    return merged
+
+
+def _place(entry: dict[str, Any]) -> tuple:
+    """Where an entry of a comparison sits: its line, then its x (a point) or its interval (a bracket)."""
+    return (tuple(entry["line"]), entry.get("x", entry.get("between", [0.0])[0]))
+
+
 def format_points(comparison: dict[str, list[dict[str, Any]]], low_label: str, high_label: str) -> str:
     """:func:`compare_points` as text: a line per point, then the brackets."""
     lines = [f"{'M_i/M_t':>8}{'v∞/v_esc':>9}{'γ':>5}{'x':>7}   {low_label + ' → ' + high_label:<44}"
