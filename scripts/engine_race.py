@@ -2,6 +2,8 @@
 
     # the initial conditions, made once with the installed protoimpact (bodies from its cache)
     python scripts/engine_race.py prepare --x 0.7 --particles 21200 --out /tmp/ic-21200.npz
+    # or 1.8 R_t apart, for a short interval through contact (where whole runs cost hours)
+    python scripts/engine_race.py prepare --x 0.7 --particles 212000 --separation 1.8 --out /tmp/ic-212000-near.npz
 
     # alternate the interpreters of two virtual environments (e.g. one with v0.1.0 installed),
     # optionally with engine parameters overridden per run
@@ -54,7 +56,8 @@ def prepare(args: argparse.Namespace) -> None:
     from protoimpact.config import RunConfig
     from protoimpact.run import build_initial_conditions
 
-    cfg = RunConfig(x=args.x, particles=args.particles, seed=args.seed)
+    placed = {} if args.separation is None else {"separation": args.separation}  # else the run's default
+    cfg = RunConfig(x=args.x, particles=args.particles, seed=args.seed, **placed)
     ic = build_initial_conditions(cfg, progress=lambda m: print(m, file=sys.stderr))
     collision_bench.save_initial_conditions(args.out, ic, cfg.engine_params(), {"x": args.x, "config": cfg.to_dict()})
     print(f"wrote {args.out}: {cfg.particles} particles at x = {args.x}")
@@ -91,6 +94,9 @@ def main() -> None:
     a.add_argument("--x", type=float, default=0.7)
     a.add_argument("--particles", type=int, default=21_200)
     a.add_argument("--seed", type=int, default=0)
+    a.add_argument("--separation", type=float,
+                   help="initial distance [R_t] (default: a run's); e.g. 1.8 starts just before contact (pericentre at x = 0.7 "
+                        "0.25 t_P later), for a short interval through the collision")
     a.add_argument("--out", required=True)
     a.set_defaults(func=prepare)
     b = sub.add_parser("race", help="integrate them with each interpreter in turn")
