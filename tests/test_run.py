@@ -518,6 +518,36 @@ def test_a_signal_that_lands_inside_h5py_is_raised_after_it_not_inside(monkeypat
         signal.signal(signal.SIGTERM, previous)
 
 
+def test_a_signal_still_to_come_again_does_not_break_off_the_stop_the_run_loop_raised(monkeypatch):
+    """A signal that landed inside h5py is delivered again after RETRY_S; if the run loop sees the
+    request first and stops on its own, the signal that comes after must not raise a second
+    KeyboardInterrupt inside the checkpoint and status that stop writes (run.json stayed
+    'running' with exit 143)."""
+    import types
+
+    import protoimpact.stopping as stopping
+
+    monkeypatch.setattr(stopping, "_requested", False)
+    monkeypatch.setattr(stopping, "_raised", False)
+    monkeypatch.setattr(stopping, "_signum", None)
+    previous = signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGTERM, stopping._raise_interrupt)
+    try:
+        stopping.raise_if_stop_requested("nothing asked")  # no request: no stop
+        inside_h5py = types.SimpleNamespace(f_globals={"__name__": "h5py._hl.files"}, f_back=None)
+        stopping._raise_interrupt(signal.SIGTERM, inside_h5py)  # kept, to be delivered again
+        with pytest.raises(KeyboardInterrupt, match="stop requested"):
+            stopping.raise_if_stop_requested("stop requested")  # the run loop, after its step
+        try:
+            for _ in range(30):  # the cleanup of the stop, while the signal comes again
+                time.sleep(0.01)
+        except KeyboardInterrupt:
+            pytest.fail("the signal delivered again raised inside the stop's cleanup")
+        assert stopping._raised and stopping.interrupt_exit_code() == 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_path, monkeypatch):
     # Python drops an exception raised inside a weakref/__del__ callback; a signal handled there
     # leaves only the flag, and the run loop must act on it at its next step

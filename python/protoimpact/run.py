@@ -49,7 +49,7 @@ from .polytrope import Polytrope, target_and_impactor
 from .snapshot import (MATERIAL_IMPACTOR, MATERIAL_TARGET, ORIGIN_IMPACTOR, ORIGIN_TARGET, Collision, Snapshot,
                        write_snapshot)
 from .state_file import read_state, state_problem, write_state
-from .stopping import stop_requested
+from .stopping import raise_if_stop_requested
 
 __all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "RunFailed", "snapshot_times",
            "build_initial_conditions", "describe_collision", "run_lock", "record_lost_run", "HISTORY_COLUMNS"]
@@ -493,8 +493,8 @@ def _drive(folder: RunFolder, config: RunConfig, sim: Simulation, info: dict[str
         at_snapshot = False
 
     def on_step(s: Simulation) -> bool:
-        if stop_requested():  # a signal whose KeyboardInterrupt Python dropped (see protoimpact.stopping)
-            raise KeyboardInterrupt("stop requested")
+        # a signal whose KeyboardInterrupt Python dropped, or one to be delivered again (protoimpact.stopping)
+        raise_if_stop_requested("stop requested")
         record_history(s)
         # not at a snapshot time: the snapshot is written (and a checkpoint saved) right after this step,
         # and a checkpoint taken before it would resume, after a crash, to a state with no ρ or P to

@@ -10,13 +10,14 @@ A signal that lands inside h5py is not raised there: h5py's compiled lock cannot
 raised in its calls on ("FastRLock.__exit__ returned a result with an exception set", a SystemError
 that would mark the run failed instead of interrupted, and could leave a file half written).  The
 request is kept and the signal delivered again to the main thread every RETRY_S seconds until it
-lands outside h5py.  A command stopped so exits with the shell's
+lands outside h5py, or until the run loop, seeing the request after a step, stops on its own
+(:func:`raise_if_stop_requested`).  A command stopped so exits with the shell's
 code for the signal, 128 + its number: 130 for SIGINT (Ctrl-C), 143 for SIGTERM.
 """
 
 from __future__ import annotations
 
-__all__ = ["stop_cleanly_on_signals", "stop_requested", "interrupt_exit_code"]
+__all__ = ["stop_cleanly_on_signals", "stop_requested", "raise_if_stop_requested", "interrupt_exit_code"]
 
 _requested = False
 _raised = False  # the KeyboardInterrupt of the request has been raised
@@ -30,6 +31,17 @@ _UNINTERRUPTIBLE = ("h5py",)
 def stop_requested() -> bool:
     """Whether SIGTERM or SIGINT has arrived since :func:`stop_cleanly_on_signals`."""
     return _requested
+
+
+def raise_if_stop_requested(reason: str) -> None:
+    """Raises KeyboardInterrupt(``reason``) if a stop was requested and not yet raised — the run
+    loop's own check after every step.  The stop then counts as raised: a signal still to be
+    delivered again (one that landed inside h5py) is ignored when it comes, instead of breaking
+    off the checkpoint and status the stop is writing."""
+    global _raised
+    if _requested:
+        _raised = True
+        raise KeyboardInterrupt(reason)
 
 
 def interrupt_exit_code() -> int:

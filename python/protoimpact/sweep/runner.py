@@ -25,7 +25,7 @@ from ..analysis.outcome import NOT_COLLIDED
 from ..config import from_dict
 from ..files import DiskFull, remove_stale_temporaries
 from ..run import record_lost_run
-from ..stopping import stop_cleanly_on_signals, stop_requested
+from ..stopping import raise_if_stop_requested, stop_cleanly_on_signals
 from .adopt import adopt_rows, read_adoptable
 from .catalog import Catalog, CatalogError
 from .plan import SweepSpec, config_for, expand_grid, run_folder_name
@@ -76,8 +76,8 @@ def summarise(folder: Path) -> dict[str, Any]:
 def execute_run(config: dict[str, Any], folder: str, threads: int | None = None) -> dict[str, Any]:
     """Runs (or resumes) one run of a sweep in ``folder`` and returns its summary.  Runs in a
     worker process; touches nothing but its own run folder (and the shared body cache)."""
-    if stop_requested():  # the pool hands a worker its next queued task even after SIGTERM
-        raise KeyboardInterrupt("the sweep is stopping: run not started")
+    # the pool hands a worker its next queued task even after SIGTERM
+    raise_if_stop_requested("the sweep is stopping: run not started")
     if threads:
         os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
     from ..pipeline import resume_collision, run_collision
