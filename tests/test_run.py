@@ -493,11 +493,9 @@ def test_a_second_signal_during_the_interrupt_checkpoint_does_not_break_it_off(r
     _compare_final_states(reference_run, folder)
 
 
-def test_a_signal_that_lands_inside_h5py_is_raised_after_it_not_inside(monkeypatch):
-    """h5py's compiled lock turns an exception raised in its calls into a SystemError: the handler
-    keeps the request and delivers the signal again until it lands in the caller's code."""
-    import types
-
+@pytest.fixture
+def sigterm_stops(monkeypatch):
+    """protoimpact.stopping as a fresh command has it, with its handler on SIGTERM (restored after)."""
     import protoimpact.stopping as stopping
 
     monkeypatch.setattr(stopping, "_requested", False)
@@ -505,47 +503,45 @@ def test_a_signal_that_lands_inside_h5py_is_raised_after_it_not_inside(monkeypat
     monkeypatch.setattr(stopping, "_signum", None)
     previous = signal.getsignal(signal.SIGTERM)
     signal.signal(signal.SIGTERM, stopping._raise_interrupt)
-    try:
-        inside_h5py = types.SimpleNamespace(f_globals={"__name__": "h5py._hl.files"}, f_back=None)
-        stopping._raise_interrupt(signal.SIGTERM, inside_h5py)  # not raised there
-        assert stopping.stop_requested() and not stopping._raised
-        with pytest.raises(KeyboardInterrupt, match="signal 15"):
-            for _ in range(200):  # the signal comes again after RETRY_S, and lands here
-                time.sleep(0.01)
-        assert stopping._raised and stopping.interrupt_exit_code() == 143
-        stopping._raise_interrupt(signal.SIGINT, None)  # later signals: the stop is under way
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    yield stopping
+    signal.signal(signal.SIGTERM, previous)
 
 
-def test_a_signal_still_to_come_again_does_not_break_off_the_stop_the_run_loop_raised(monkeypatch):
+def test_a_signal_that_lands_inside_h5py_is_raised_after_it_not_inside(sigterm_stops):
+    """h5py's compiled lock turns an exception raised in its calls into a SystemError: the handler
+    keeps the request and delivers the signal again until it lands in the caller's code."""
+    import types
+
+    stopping = sigterm_stops
+    inside_h5py = types.SimpleNamespace(f_globals={"__name__": "h5py._hl.files"}, f_back=None)
+    stopping._raise_interrupt(signal.SIGTERM, inside_h5py)  # not raised there
+    assert stopping.stop_requested() and not stopping._raised
+    with pytest.raises(KeyboardInterrupt, match="signal 15"):
+        for _ in range(200):  # the signal comes again after RETRY_S, and lands here
+            time.sleep(0.01)
+    assert stopping._raised and stopping.interrupt_exit_code() == 143
+    stopping._raise_interrupt(signal.SIGINT, None)  # later signals: the stop is under way
+
+
+def test_a_signal_still_to_come_again_does_not_break_off_the_stop_the_run_loop_raised(sigterm_stops):
     """A signal that landed inside h5py is delivered again after RETRY_S; if the run loop sees the
     request first and stops on its own, the signal that comes after must not raise a second
     KeyboardInterrupt inside the checkpoint and status that stop writes (run.json stayed
     'running' with exit 143)."""
     import types
 
-    import protoimpact.stopping as stopping
-
-    monkeypatch.setattr(stopping, "_requested", False)
-    monkeypatch.setattr(stopping, "_raised", False)
-    monkeypatch.setattr(stopping, "_signum", None)
-    previous = signal.getsignal(signal.SIGTERM)
-    signal.signal(signal.SIGTERM, stopping._raise_interrupt)
+    stopping = sigterm_stops
+    stopping.raise_if_stop_requested("nothing asked")  # no request: no stop
+    inside_h5py = types.SimpleNamespace(f_globals={"__name__": "h5py._hl.files"}, f_back=None)
+    stopping._raise_interrupt(signal.SIGTERM, inside_h5py)  # kept, to be delivered again
+    with pytest.raises(KeyboardInterrupt, match="stop requested"):
+        stopping.raise_if_stop_requested("stop requested")  # the run loop, after its step
     try:
-        stopping.raise_if_stop_requested("nothing asked")  # no request: no stop
-        inside_h5py = types.SimpleNamespace(f_globals={"__name__": "h5py._hl.files"}, f_back=None)
-        stopping._raise_interrupt(signal.SIGTERM, inside_h5py)  # kept, to be delivered again
-        with pytest.raises(KeyboardInterrupt, match="stop requested"):
-            stopping.raise_if_stop_requested("stop requested")  # the run loop, after its step
-        try:
-            for _ in range(30):  # the cleanup of the stop, while the signal comes again
-                time.sleep(0.01)
-        except KeyboardInterrupt:
-            pytest.fail("the signal delivered again raised inside the stop's cleanup")
-        assert stopping._raised and stopping.interrupt_exit_code() == 143
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+        for _ in range(30):  # the cleanup of the stop, while the signal comes again
+            time.sleep(0.01)
+    except KeyboardInterrupt:
+        pytest.fail("the signal delivered again raised inside the stop's cleanup")
+    assert stopping._raised and stopping.interrupt_exit_code() == 143
 
 
 def test_a_stop_request_whose_interrupt_python_dropped_still_stops_the_run(tmp_path, monkeypatch):

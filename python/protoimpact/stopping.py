@@ -34,8 +34,8 @@ def stop_requested() -> bool:
 
 
 def raise_if_stop_requested(reason: str) -> None:
-    """Raises KeyboardInterrupt(``reason``) if a stop was requested and not yet raised — the run
-    loop's own check after every step.  The stop then counts as raised: a signal still to be
+    """Raises KeyboardInterrupt(``reason``) if a stop was requested — the run loop's own check
+    after every step.  The stop then counts as raised: a signal still to be
     delivered again (one that landed inside h5py) is ignored when it comes, instead of breaking
     off the checkpoint and status the stop is writing."""
     global _raised
