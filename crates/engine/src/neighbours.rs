@@ -252,6 +252,7 @@ fn candidates_in_reach(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Part
     let c = f64x8::splat;
     let (h_s, cf) = (c(h_max), c(count_factor));
     out.clear();
+    let mut run = 0..0;
     for b in (0..leaves.h.len()).step_by(LANES) {
         let r = b..b + LANES;
         // box–box distance per axis
@@ -263,9 +264,18 @@ fn candidates_in_reach(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Part
             let l = b + bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let start = leaves.start[l] as usize;
-            out.extend_from(p, start..start + leaves.count[l] as usize);
+            let end = start + leaves.count[l] as usize;
+            // leaves that follow each other in the tree are copied as one range (the same
+            // candidates in the same order, in far fewer copies: a leaf holds ~3 particles)
+            if run.end == start {
+                run.end = end;
+            } else {
+                out.extend_from(p, run.clone());
+                run = start..end;
+            }
         }
     }
+    out.extend_from(p, run);
     out.pad();
 }
 
