@@ -3,7 +3,7 @@
 The handler raises KeyboardInterrupt, the path on which a run writes its checkpoint and status
 before it stops, and it also remembers the request: Python drops an exception raised while it runs
 a weakref or ``__del__`` callback, so a signal that lands there would otherwise be lost and the run
-would go on.  The run loop asks :func:`stop_requested` after every step.  Signals after the first
+would go on.  The run loop stops on it after every step (:func:`raise_if_stop_requested`).  Signals after the first
 are ignored: the stop they ask for is under way.
 
 A signal that lands inside h5py is not raised there: h5py's compiled lock cannot pass an exception
