@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from protoimpact.maps.collect import collect, done_rows, plane_groups
+from protoimpact.maps.collect import collect, committed_rows, done_rows, plane_groups
 from protoimpact.files import write_json_atomic
 from protoimpact.maps.compare import (compare_lines, compare_points, format_comparison, format_points, is_whole,
                                      merge_comparisons)
@@ -109,11 +109,15 @@ def _numbers(row: dict[str, str]) -> dict:
 
 
 def _rows(particles: int) -> list[dict]:
-    """The finished runs of every plane at a resolution, and at 21,200 the reproduction sweep's (the
+    """The finished runs of every plane at a resolution, the committed runs (docs/maps/results.json) of
+    the lines at that resolution whose folders are gone, and at 21,200 the reproduction sweep's (the
     paper's line)."""
     import csv
 
     rows = done_rows([sweep_folder(name, particles) for name in PLANES])
+    run_lines = {(r["mass_ratio"], r["vinf"], r["gamma"]) for r in rows}
+    rows += [r for r in committed_rows(RESULTS, RESOLUTIONS[particles])
+             if (r["mass_ratio"], r["vinf"], r["gamma"]) not in run_lines]
     if particles == 21200 and REPRODUCTION_SUMMARY.exists():
         with REPRODUCTION_SUMMARY.open(newline="") as f:
             rows += [_numbers(r) for r in csv.DictReader(f) if r["status"] == "done"]

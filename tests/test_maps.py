@@ -249,6 +249,24 @@ def test_collecting_one_plane_keeps_the_others(plane, tmp_path):
         collect(maps, {"vinf": [plane[0]]}, log=lambda m: None)
 
 
+def test_committed_runs_stand_in_for_gone_folders_at_their_own_resolution(plane, tmp_path):
+    """The runs of a collected results.json come back as rows of their resolution (the sweep folders
+    may be gone), and compare point by point with the same runs of the folder; another resolution
+    gets none."""
+    from protoimpact.maps.collect import collect, committed_rows, done_rows
+    from protoimpact.maps.compare import compare_points
+
+    maps = tmp_path / "maps"
+    collect(maps, {"vinf": [plane[0]]}, log=lambda m: None)
+    rows = committed_rows(maps, 600)
+    assert sorted((r["vinf"], r["x"], r["outcome"]) for r in rows) == sorted(
+        (v, x, state) for v, states in OUTCOMES.items() for x, state in zip(X, states))
+    assert {r["particles"] for r in rows} == {636} and committed_rows(maps, 2000) == []
+    same = compare_points(rows, done_rows([plane[0]]))
+    assert len(same["points"]) == len(X) * len(OUTCOMES) and all(p["same"] for p in same["points"])
+    assert all(d == 0 for p in same["points"] for d in p["differences"].values())
+
+
 def test_resolution_comparison_agrees_within_the_half_spacings():
     from protoimpact.maps.compare import compare_lines, format_comparison, verdict
 
@@ -323,7 +341,17 @@ def test_spot_points_stand_beside_the_same_points_and_check_the_brackets():
     assert [(b["between"], b["agree"]) for b in c["brackets"]] == [([0.5, 0.55], False), ([0.55, 2.0], True),
                                                                    ([2.0, 2.25], True)]
     text = format_points(c, "2,120", "21,200")
-    assert "boundary moved out of it" in text and "boundary in the same interval" in text
+    assert "boundary moved out of it (lower x)" in text and "boundary in the same interval" in text
+
+
+@pytest.mark.parametrize("high, shift", [(("merging", "trapping"), "kept"), (("trapping", "trapping"), "lower x"),
+                                         (("merging", "merging"), "higher x"),
+                                         (("multiple impact", "trapping"), "changed"),
+                                         (("trapping", "merging"), "changed")])
+def test_a_moved_bracket_says_which_way(high, shift):
+    from protoimpact.maps.compare import bracket_shift
+
+    assert bracket_shift(("merging", "trapping"), high) == shift
 
 
 def test_a_line_is_whole_only_with_every_x_of_the_core_grid():

@@ -18,7 +18,7 @@ from ..sweep.catalog import Catalog
 from ..sweep.planes import PLANES
 from .lines import group_by_line, line_results
 
-__all__ = ["collect", "done_rows", "plane_groups", "RESULTS", "FIGURES"]
+__all__ = ["collect", "done_rows", "committed_rows", "plane_groups", "RESULTS", "FIGURES"]
 
 RESULTS = "results.json"
 FIGURES = "figures"
@@ -47,6 +47,25 @@ def plane_groups(name: str, rows: Sequence[dict[str, Any]]) -> list[dict[str, An
         if key in points:
             groups.append({"plane": name, **line_results(members)})
     return sorted(groups, key=lambda g: g[plane.axis])
+
+
+def committed_rows(results: Path, target_particles: int) -> list[dict[str, Any]]:
+    """The runs of the committed results.json in ``results`` as rows (x, mass_ratio, vinf, gamma,
+    particles, outcome and the fractions), of the lines run at the resolution of ``target_particles``
+    target particles: the lines whose sweep folders are gone can still be compared point by point.
+    A line appears once although the paper's line is in every plane."""
+    from ..config import RunConfig
+    from ..sweep.plan import line_particles
+
+    n_sph = RunConfig().n_sph
+    rows, seen = [], set()
+    for group in _committed_groups(results):
+        line = (group["mass_ratio"], group["vinf"], group["gamma"])
+        if line in seen or group["particles"] != [line_particles(target_particles, line[0], n_sph)]:
+            continue
+        seen.add(line)
+        rows += [{"mass_ratio": line[0], "vinf": line[1], "gamma": line[2], **run} for run in group["runs"]]
+    return rows
 
 
 def _committed_groups(results: Path) -> list[dict[str, Any]]:

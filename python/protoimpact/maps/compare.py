@@ -8,14 +8,16 @@ Where the higher resolution has only some points of a line (spot checks), :func:
 puts each beside the lower resolution's run at the same point, and checks each bracket of the
 lower resolution — two x neighbours of different outcome — whose both ends were run again: the
 boundary lies in the same interval at both resolutions (agrees within the half spacing) when both
-ends keep their outcomes."""
+ends keep their outcomes.  Where it moved, the bracket says which way: both ends with the outer
+outcome at the higher resolution put the boundary at lower x (inside the bracket's inner end), both
+with the inner one at higher x; anything else (an outcome neither end had) is a changed boundary."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["compare_lines", "compare_points", "is_whole", "verdict", "format_comparison", "format_points"]
+__all__ = ["compare_lines", "compare_points", "bracket_shift", "is_whole", "verdict", "format_comparison", "format_points"]
 
 #: intervals that touch agree: midpoints and half gaps of x values on a 0.025 grid differ from
 #: their decimal values by round-off (0.875 ± 0.025 against 0.9125 ± 0.0125 gives 0.0375000000000001
@@ -129,11 +131,23 @@ def compare_points(low: Sequence[dict[str, Any]], high: Sequence[dict[str, Any]]
             ends = [(*line, x0), (*line, x1)]
             if lows[ends[0]]["outcome"] == lows[ends[1]]["outcome"] or not all(e in highs for e in ends):
                 continue
-            kept = [highs[e]["outcome"] == lows[e]["outcome"] for e in ends]
-            brackets.append({"line": line, "between": [x0, x1],
-                             "low": [lows[e]["outcome"] for e in ends], "high": [highs[e]["outcome"] for e in ends],
-                             "agree": all(kept)})
+            low_ends, high_ends = [lows[e]["outcome"] for e in ends], [highs[e]["outcome"] for e in ends]
+            brackets.append({"line": line, "between": [x0, x1], "low": low_ends, "high": high_ends,
+                             "agree": high_ends == low_ends})
     return {"points": points, "brackets": brackets}
+
+
+def bracket_shift(low_ends: Sequence[str], high_ends: Sequence[str]) -> str:
+    """Where a bracket's boundary (outcomes ``low_ends`` at its two x) lies at the higher resolution,
+    whose outcomes there are ``high_ends``: "kept", "lower x", "higher x" or "changed"."""
+    inner, outer = low_ends
+    if list(high_ends) == [inner, outer]:
+        return "kept"
+    if list(high_ends) == [outer, outer]:
+        return "lower x"
+    if list(high_ends) == [inner, inner]:
+        return "higher x"
+    return "changed"
 
 
 def merge_comparisons(earlier: dict[str, Any], now: dict[str, Any]) -> dict[str, Any]:
@@ -165,5 +179,6 @@ def format_points(comparison: dict[str, list[dict[str, Any]]], low_label: str, h
         q, v, g = b["line"]
         lines.append(f"bracket M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g}, x in [{b['between'][0]:g}, "
                      f"{b['between'][1]:g}]: {' | '.join(b['low'])} at {low_label}, {' | '.join(b['high'])} at "
-                     f"{high_label}: {'boundary in the same interval' if b['agree'] else 'boundary moved out of it'}")
+                     f"{high_label}: {'boundary in the same interval' if b['agree'] else 'boundary moved out of it'}"
+                     + ("" if b["agree"] else f" ({bracket_shift(b['low'], b['high'])})"))
     return "\n".join(lines)

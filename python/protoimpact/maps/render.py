@@ -17,6 +17,7 @@ from ..scaling_laws import merging_boundary_x
 from ..sweep.plan import line_particles
 from ..sweep.planes import PLANES, RESOLUTIONS, START_FACTOR, body_table, plane_spec, plane_x
 from .collect import FIGURES, RESULTS
+from .compare import bracket_shift
 from .estimate import COSTS, adopted_folders, estimate
 from .lines import LAWS
 
@@ -151,7 +152,9 @@ def _resolution_section(results: Path) -> list[str]:
     lines = ["## The resolution", "",
              "Which resolution the maps need, from measurement (`python scripts/maps.py resolution --low N --high "
              "N`): points of the lower resolution's lines run again at the higher. A bracket — two x neighbours of "
-             "different outcome at the lower resolution — keeps its boundary when both ends keep their outcomes; "
+             "different outcome at the lower resolution — keeps its boundary when both ends keep their outcomes, "
+             "and has it at lower x when both ends have the outer outcome at the higher resolution (higher x: "
+             "both the inner one; changed: an outcome neither end had); "
              "a line run whole at both compares boundary by boundary, agreeing within the sum of the two half "
              "spacings. The 21,200-particle paper line is the reproduction sweep's (0.1.0, Courant factor 0.3; "
              "docs/reproduction.md)."]
@@ -175,7 +178,7 @@ def _resolution_section(results: Path) -> list[str]:
                 q, v, g = b["line"]
                 lines.append(f"| {q:g} | {v:g} | {g:g} | {b['between'][0]:g} – {b['between'][1]:g} | "
                              f"{' → '.join(b['low'])} | {' → '.join(b['high'])} | "
-                             f"{'kept' if b['agree'] else 'moved'} |")
+                             f"{bracket_shift(b['low'], b['high'])} |")
         for c in data["lines"]:
             q, v, g = c["line"]
             lines += ["", f"The whole line M_i/M_t = {q:g}, v∞/v_esc = {v:g}, γ = {g:g} at both:", "",
