@@ -5,6 +5,7 @@ collect the results into docs/maps/ and render docs/maps.md.
     python scripts/maps.py run PLANE|all --particles N [--lines V,V] [--x X,X] [--workers W] [--threads T]
     python scripts/maps.py compare PLANE|all --low N --high N   boundaries and f1, f2 side by side
     python scripts/maps.py resolution --low N --high N      every point run at both, and its brackets
+    python scripts/maps.py record --particles N              the finished runs into docs/maps/sweep-PLANE-NN.csv
     python scripts/maps.py collect --particles N [--extra PLANE=DIR ...]   docs/maps/, then docs/maps.md
     python scripts/maps.py render                            docs/maps.md from the committed files
 
@@ -12,8 +13,10 @@ PLANE is q, vinf or gamma (protoimpact.sweep.planes); N names a resolution by it
 M_i/M_t = 0.06 (2120: N_t = 2,000; 21200: N_t = 20,000).  A plane at resolution N runs into
 sweeps/map-PLANE-NN (resumable: run it again after a stop; --lines runs some of its lines, the rest
 can follow in the same folder).  Finished runs of the same configuration elsewhere are adopted, not
-run again: the reproduction sweep's (docs/reproduction/sweep.csv, the paper's line at 21,200) and the
-other planes' (their summary.csv at the same resolution).  `collect` rewrites the planes whose sweep
+run again: the reproduction sweep's (docs/reproduction/sweep.csv, the paper's line at 21,200), the
+recorded runs of every plane at that resolution (docs/maps/sweep-PLANE-NN.csv, written by `record`:
+small text files that carry a resolution's runs from machine to machine) and the other planes' (their
+summary.csv at the same resolution).  `collect` rewrites the planes whose sweep
 folders are here and keeps the committed lines of the others (planes run on different machines);
 `resolution` likewise keeps the committed comparison of the lines it has no runs of.
 """
@@ -43,6 +46,11 @@ REPRODUCTION_SUMMARY = ROOT / "docs" / "reproduction" / "sweep.csv"
 
 def sweep_folder(plane: str, particles: int) -> Path:
     return SWEEPS / f"map-{plane}-N{particles}"
+
+
+def recorded_runs(plane: str, particles: int) -> Path:
+    """The committed summary of a plane's finished runs at a resolution (``record``; adopted by ``run``)."""
+    return RESULTS / f"sweep-{plane}-N{particles}.csv"
 
 
 def render() -> str:
@@ -76,8 +84,9 @@ def cmd_run(args) -> int:
     for name in _planes(args.plane):
         spec = plane_spec(name, args.particles, args.lines, args.x)
         out = sweep_folder(name, args.particles)
-        adopt = [p for p in [REPRODUCTION_SUMMARY, *(sweep_folder(o, args.particles) / "summary.csv" for o in PLANES
-                                                      if o != name)] if p.exists()]
+        adopt = [p for p in [REPRODUCTION_SUMMARY, *(recorded_runs(o, args.particles) for o in PLANES),
+                             *(sweep_folder(o, args.particles) / "summary.csv" for o in PLANES if o != name)]
+                 if p.exists()]
         print(f"plane {name} at {args.particles:,} particles → {out}", file=sys.stderr)
         folder = run_sweep(spec, out, workers=args.workers, threads=args.threads, adopt=adopt,
                            log=lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -109,12 +118,18 @@ def _numbers(row: dict[str, str]) -> dict:
 
 
 def _rows(particles: int) -> list[dict]:
-    """The finished runs of every plane at a resolution, the committed runs (docs/maps/results.json) of
-    the lines at that resolution whose folders are gone, and at 21,200 the reproduction sweep's (the
-    paper's line)."""
+    """The finished runs of every plane at a resolution: its sweep folders', then the recorded runs
+    (docs/maps/sweep-PLANE-NN.csv) and the committed lines (docs/maps/results.json) of folders that are
+    gone, and at 21,200 the reproduction sweep's (the paper's line)."""
     import csv
 
     rows = done_rows([sweep_folder(name, particles) for name in PLANES])
+    points = {(r["mass_ratio"], r["vinf"], r["gamma"], r["x"]) for r in rows}
+    for name in PLANES:  # the recorded runs of folders that are gone
+        if recorded_runs(name, particles).exists():
+            with recorded_runs(name, particles).open(newline="") as f:
+                recorded = [_numbers(r) for r in csv.DictReader(f)]
+            rows += [r for r in recorded if (r["mass_ratio"], r["vinf"], r["gamma"], r["x"]) not in points]
     run_lines = {(r["mass_ratio"], r["vinf"], r["gamma"]) for r in rows}
     rows += [r for r in committed_rows(RESULTS, RESOLUTIONS[particles])
              if (r["mass_ratio"], r["vinf"], r["gamma"]) not in run_lines]
@@ -142,6 +157,17 @@ def cmd_resolution(args) -> int:
         comparison = merge_comparisons(json.loads(out.read_text()), comparison)
     write_json_atomic(out, comparison)
     print(out)
+    return 0
+
+
+def cmd_record(args) -> int:
+    from protoimpact.maps.collect import record_runs
+
+    for name in PLANES:
+        folder = sweep_folder(name, args.particles)
+        if (folder / "catalog.sqlite").exists():
+            out = recorded_runs(name, args.particles)
+            print(f"{out}: {record_runs(folder, out)} finished run(s)")
     return 0
 
 
@@ -218,6 +244,10 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--low", type=_resolution, default=2120)
     s.add_argument("--high", type=_resolution, default=21200)
     s.set_defaults(func=cmd_resolution)
+    o = sub.add_parser("record", help="the planes' finished runs at a resolution into docs/maps/sweep-PLANE-NN.csv "
+                                      "(text; later runs on any machine adopt them)")
+    o.add_argument("--particles", type=_resolution, required=True)
+    o.set_defaults(func=cmd_record)
     k = sub.add_parser("collect", help="docs/maps/results.json and figures from the sweeps, then docs/maps.md")
     k.add_argument("--particles", type=_resolution, required=True)
     k.add_argument("--extra", action="append", default=[], metavar="PLANE=DIR",

@@ -267,6 +267,31 @@ def test_committed_runs_stand_in_for_gone_folders_at_their_own_resolution(plane,
     assert all(d == 0 for p in same["points"] for d in p["differences"].values())
 
 
+def test_recorded_runs_gather_across_folders_and_are_adopted(plane, tmp_path):
+    """``maps.py record``: a folder's finished runs as a summary a later sweep adopts; recording again
+    from a folder keeps the rows of runs it does not hold and does not repeat the ones it does."""
+    import csv
+
+    from protoimpact.maps.collect import record_runs
+    from protoimpact.sweep.adopt import read_adoptable
+
+    out = tmp_path / "sweep-vinf-N600.csv"
+    assert record_runs(plane[0], out) == len(X) * len(OUTCOMES)
+    with out.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    other = {**rows[0], "x": "0.45", "folder": "x0.4500-from-another-machine"}
+    with out.open("a", newline="") as f:
+        csv.DictWriter(f, fieldnames=list(rows[0])).writerow(other)
+    assert record_runs(plane[0], out) == len(X) * len(OUTCOMES) + 1
+    with out.open(newline="") as f:
+        again = list(csv.DictReader(f))
+    assert sorted(r["folder"] for r in again) == sorted([r["folder"] for r in rows] + [other["folder"]])
+    spec = SweepSpec(base=RunConfig(), x=X, vinf=tuple(OUTCOMES), target_particles=600, start_factor=1.3)
+    adoptable, foreign = read_adoptable(spec, out)
+    assert len(adoptable) == len(X) * len(OUTCOMES) and foreign == 1
+    assert {a.summary["outcome"] for a in adoptable} == {s for states in OUTCOMES.values() for s in states}
+
+
 def test_resolution_comparison_agrees_within_the_half_spacings():
     from protoimpact.maps.compare import compare_lines, format_comparison, verdict
 

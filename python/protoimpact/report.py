@@ -21,12 +21,22 @@ from .plots.figure_sets import line_figures, plane_figures
 from .sweep.catalog import RESULT_COLUMNS, Catalog
 from .sweep.plan import GRID_KEYS
 
-__all__ = ["build_report", "PAPER_TABLE_3", "INTEGRATION_RULE"]
+__all__ = ["build_report", "summary_csv", "SUMMARY_COLUMNS", "PAPER_TABLE_3", "INTEGRATION_RULE"]
 
 INTEGRATION_RULE = ("m(x) piecewise linear between the sampled x, m = 1 on [0, x_min] and m = 0 beyond x_max; "
                     "f₁ = 2∫m x dx and f₂ = ∫m dx integrated exactly for that interpolant (SPEC §8).")
 SUMMARY_COLUMNS = ("x", "mass_ratio", "vinf", "gamma", "particles", "status", "outcome", *RESULT_COLUMNS,
                    "wall_time_s", "steps", "origin", "depth", "folder", "error")
+
+
+def summary_csv(rows) -> str:
+    """summary.csv's text: a row of SUMMARY_COLUMNS per catalogue row (what ``--adopt`` reads)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SUMMARY_COLUMNS)
+    for r in rows:
+        w.writerow([r[c] for c in SUMMARY_COLUMNS])
+    return buf.getvalue()
 
 
 def _png_data(path: Path) -> str:
@@ -50,13 +60,7 @@ def build_report(sweep_dir: str | Path) -> dict[str, Path]:
     if not rows:
         raise ValueError(f"{root}: the catalogue holds no runs")
 
-    # summary.csv
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(SUMMARY_COLUMNS)
-    for r in rows:
-        w.writerow([r[c] for c in SUMMARY_COLUMNS])
-    write_text_atomic(root / "summary.csv", buf.getvalue())
+    write_text_atomic(root / "summary.csv", summary_csv(rows))
 
     figdir = root / "figures"
     figdir.mkdir(exist_ok=True)

@@ -18,7 +18,7 @@ from ..sweep.catalog import Catalog
 from ..sweep.planes import PLANES
 from .lines import group_by_line, line_results
 
-__all__ = ["collect", "done_rows", "committed_rows", "plane_groups", "RESULTS", "FIGURES"]
+__all__ = ["collect", "done_rows", "committed_rows", "record_runs", "plane_groups", "RESULTS", "FIGURES"]
 
 RESULTS = "results.json"
 FIGURES = "figures"
@@ -36,6 +36,28 @@ def done_rows(folders: Sequence[Path]) -> list[dict[str, Any]]:
         finally:
             catalog.close()
     return rows
+
+
+def record_runs(folder: Path, out: Path) -> int:
+    """Writes the finished runs of the sweep ``folder`` to the summary file ``out`` (text, in the layout
+    ``--adopt`` reads), keeping the rows an earlier record there holds of runs the folder does not have:
+    a resolution's runs gather there over machines and years, and a later sweep of the same runs
+    adopts them instead of running them again.  Returns how many rows ``out`` holds."""
+    import csv
+
+    from ..files import write_text_atomic
+    from ..report import summary_csv
+
+    new = done_rows([folder])
+    have = {r["folder"] for r in new}
+    kept = []
+    if out.exists():
+        with out.open(newline="") as f:
+            kept = [r for r in csv.DictReader(f) if r["status"] == "done" and r["folder"] not in have]
+    rows = sorted(kept + new, key=lambda r: (float(r["mass_ratio"]), float(r["vinf"]), float(r["gamma"]),
+                                             float(r["x"])))
+    write_text_atomic(out, summary_csv(rows))
+    return len(rows)
 
 
 def plane_groups(name: str, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
