@@ -171,6 +171,19 @@ def cmd_record(args) -> int:
     return 0
 
 
+def _checks(particles: int) -> tuple[list[dict], str]:
+    """The points of the planes run again at the highest resolution compared with ``particles``
+    (docs/maps/resolution-LOW-HIGH.json), as the phase diagrams' checks, and that resolution's name."""
+    import json
+
+    files = sorted(RESULTS.glob(f"resolution-{particles}-*.json"), key=lambda p: int(p.stem.split("-")[-1]))
+    if not files:
+        return [], ""
+    data = json.loads(files[-1].read_text())
+    label = f"{data['high']:,} particles (N_t = {RESOLUTIONS[data['high']]:,})"
+    return [{"line": p["line"], "x": p["x"], "outcome": p["outcome"][1]} for p in data["points"]], label
+
+
 def cmd_collect(args) -> int:
     folders = {name: [sweep_folder(name, args.particles)] for name in PLANES}
     for item in args.extra:
@@ -178,7 +191,8 @@ def cmd_collect(args) -> int:
         if name not in PLANES or not path:
             raise SystemExit(f"maps: error: --extra {item!r}: PLANE=DIR with PLANE one of {', '.join(PLANES)}")
         folders[name].append(Path(path))
-    print(collect(RESULTS, folders))
+    checks, label = _checks(args.particles)
+    print(collect(RESULTS, folders, checks=checks, checks_label=label))
     DOCUMENT.write_text(render())
     print(DOCUMENT)
     return 0

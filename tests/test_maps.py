@@ -119,6 +119,25 @@ def test_every_figure_carries_n_q_vinf_gamma_in_its_own_text(plane):
         assert "N = 636" in fig.axes[0].get_title()
 
 
+def test_a_higher_resolution_check_sits_on_its_own_row_in_its_outcome_colour(plane):
+    """The spot checks on the phase diagram: a diamond at the point's x on its line's row, filled
+    with the colour of the outcome at that resolution, one legend entry; a check of a line the plane
+    does not hold is not drawn."""
+    from matplotlib.colors import to_rgba
+
+    groups = json.loads(plane[1]["results"].read_text())["groups"]
+    checks = [{"line": [0.06, 1.0, 4.0], "x": 0.9, "outcome": "trapping"},
+              {"line": [0.06, 0.0, 4.0], "x": 0.6, "outcome": "merging"},
+              {"line": [0.5, 0.0, 4.0], "x": 0.6, "outcome": "passing"}]
+    ax = mf.figure_phase_diagram(groups, "vinf", "v∞/v_esc", "ctx", checks, "21,200 particles").axes[0]
+    diamonds = [line for line in ax.get_lines() if line.get_marker() == "D"]
+    assert sorted((float(d.get_xdata()[0]), float(d.get_ydata()[0])) for d in diamonds) == [(0.6, 0.5), (0.9, 1.5)]
+    by_x = {float(d.get_xdata()[0]): d for d in diamonds}
+    assert to_rgba(by_x[0.9].get_markerfacecolor()) == to_rgba(mf.STATE_COLOURS["trapping"])
+    labels = ax.get_legend_handles_labels()[1]
+    assert labels.count("the same point at 21,200 particles (its outcome's colour)") == 1
+
+
 def test_paper_boundaries_have_their_own_legend_entry(plane):
     x, series, states = _series(_group(plane))
     ax = sf.figure_mass(x, series, states, paper_boundaries=True).axes[0]

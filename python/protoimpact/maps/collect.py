@@ -101,40 +101,48 @@ def _committed_groups(results: Path) -> list[dict[str, Any]]:
         raise ValueError(f"{path}: not a results file of the maps ({exc}); move it away to collect afresh") from None
 
 
-def collect(results: Path, planes: dict[str, Sequence[Path]], log: Callable[[str], None] = print) -> Path:
+def collect(results: Path, planes: dict[str, Sequence[Path]], log: Callable[[str], None] = print,
+            checks: Sequence[dict[str, Any]] = (), checks_label: str = "another resolution") -> Path:
     """Writes results.json and the planes' figures into ``results`` from the sweep folders of each
     plane (several folders of one plane — two resolutions are not mixed: give one resolution's
     folders, e.g. other lattice orientations, which become ensembles); returns results.json.
 
-    A plane none of whose folders exists keeps the lines (and figures) an earlier collect wrote:
-    planes are run at different times and places, and collecting one must not erase another."""
+    A plane none of whose folders exists keeps the lines an earlier collect wrote: planes are run at
+    different times and places, and collecting one must not erase another.  Every plane's figures
+    are drawn from its lines, with ``checks`` — the same points at another resolution (the points of
+    :func:`.compare.compare_points` as "line", "x", "outcome"; ``checks_label`` names it) — on the
+    phase diagram."""
     from ..report import INTEGRATION_RULE
 
     results.mkdir(parents=True, exist_ok=True)
-    figdir = results / FIGURES
     committed = _committed_groups(results)
     groups: list[dict[str, Any]] = []
     for name, folders in planes.items():
         if not any((f / "catalog.sqlite").exists() for f in folders):
-            kept = [g for g in committed if g.get("plane") == name]
-            log(f"plane {name}: no sweep folder; {len(kept)} line(s) kept from {results / RESULTS}")
-            groups += kept
-            continue
-        plane_rows = done_rows(folders)
-        found = plane_groups(name, plane_rows)
-        log(f"plane {name}: {len(found)} line(s), {len(plane_rows)} finished run(s) from "
-            f"{sum((f / 'catalog.sqlite').exists() for f in folders)} sweep folder(s)")
-        if len({grp[PLANES[name].axis] for grp in found}) >= 2:
-            figdir.mkdir(exist_ok=True)
-            axis, label = PLANES[name].axis, PLANES[name].label
-            context = plane_context(found, axis)
-            paper_value = dict(zip(("mass_ratio", "vinf", "gamma"), PAPER_POINT))[axis]
-            for figure, fig in (("phase-diagram", mf.figure_phase_diagram(found, axis, label, context)),
-                                ("factors", mf.figure_factors(found, axis, label, context, paper_value)),
-                                ("largest-remnant", mf.figure_largest_remnant(found, axis, label, context))):
-                path = figdir / f"{figure}-{name}.png"
-                sf.save_png(fig, path)
+            found = [g for g in committed if g.get("plane") == name]
+            log(f"plane {name}: no sweep folder; {len(found)} line(s) kept from {results / RESULTS}")
+        else:
+            plane_rows = done_rows(folders)
+            found = plane_groups(name, plane_rows)
+            log(f"plane {name}: {len(found)} line(s), {len(plane_rows)} finished run(s) from "
+                f"{sum((f / 'catalog.sqlite').exists() for f in folders)} sweep folder(s)")
+        _plane_figures(results / FIGURES, name, found, checks, checks_label)
         groups += found
     out = results / RESULTS
     write_json_atomic(out, {"version": __version__, "integration_rule": INTEGRATION_RULE, "groups": groups})
     return out
+
+
+def _plane_figures(figdir: Path, name: str, groups: Sequence[dict[str, Any]], checks: Sequence[dict[str, Any]],
+                   checks_label: str) -> None:
+    """The phase diagram, f₁ and f₂, and the largest remnant of a plane with two lines or more."""
+    if len({grp[PLANES[name].axis] for grp in groups}) < 2:
+        return
+    figdir.mkdir(parents=True, exist_ok=True)
+    axis, label = PLANES[name].axis, PLANES[name].label
+    context = plane_context(groups, axis)
+    paper_value = dict(zip(("mass_ratio", "vinf", "gamma"), PAPER_POINT))[axis]
+    for figure, fig in (("phase-diagram", mf.figure_phase_diagram(groups, axis, label, context, checks, checks_label)),
+                        ("factors", mf.figure_factors(groups, axis, label, context, paper_value)),
+                        ("largest-remnant", mf.figure_largest_remnant(groups, axis, label, context))):
+        sf.save_png(fig, figdir / f"{figure}-{name}.png")

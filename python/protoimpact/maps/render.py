@@ -249,6 +249,10 @@ def render(results: Path, reproduction_summary: Path | None = None) -> str:
     lines += _planes_section() + [""] + _cost_section(reproduction_summary)
     resolution = _resolution_section(results)
     lines += (["", *resolution] if resolution else []) + ["", "## Results"]
+    if resolution:
+        lines += ["", "On each phase diagram, the diamonds above a line are the points of the resolution section "
+                  "run at the higher resolution, filled with the colour of their outcome there: a diamond of "
+                  "another colour than the cell below it is a point whose outcome the resolution changes."]
     groups = data.get("groups", [])
     if not groups:
         lines += ["", NOT_RUN]

@@ -39,10 +39,14 @@ def _cells(xs: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     return left, right - left
 
 
-def figure_phase_diagram(groups: Sequence[dict[str, Any]], axis: str, label: str, context: str):
+def figure_phase_diagram(groups: Sequence[dict[str, Any]], axis: str, label: str, context: str,
+                         checks: Sequence[dict[str, Any]] = (), checks_label: str = "another resolution"):
     """x on the horizontal axis, one row per line (``axis`` value), each run a cell coloured by its
     outcome state; a run that ended before its collision is a hatched white cell.  On each row: our
-    end of merging (black, ± half the gap) and the laws' (markers); x = 1 is first contact."""
+    end of merging (black, ± half the gap) and the laws' (markers); x = 1 is first contact.
+    ``checks``: runs of the same points at another resolution (``checks_label``; each with "line"
+    (M_i/M_t, v∞/v_esc, γ), "x" and "outcome"), diamonds of their outcome's colour in the gap above the
+    row."""
     lines = _rows(groups, axis)
     fig, axes = _figure(1, 0.45 * len(lines) + 2.4)
     ax = axes[0]
@@ -69,6 +73,7 @@ def figure_phase_diagram(groups: Sequence[dict[str, Any]], axis: str, label: str
             if value is not None:
                 ax.plot(value, k, marker, color=colour, ms=9, mew=1.6, label=None if law in seen else name)
                 seen.add(law)
+    _draw_checks(ax, lines, checks, checks_label)
     ax.axvline(1.0, color="k", ls="--", lw=0.8, label="first contact x = 1 (beyond: the laws do not apply)")
     ax.set_yticks(range(len(lines)))
     ax.set_yticklabels([f"{g[axis]:g}" for g in lines])
@@ -78,6 +83,18 @@ def figure_phase_diagram(groups: Sequence[dict[str, Any]], axis: str, label: str
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig
+
+
+def _draw_checks(ax, lines: Sequence[dict[str, Any]], checks: Sequence[dict[str, Any]], label: str) -> None:
+    """The ``checks`` of :func:`figure_phase_diagram` on the rows of their lines."""
+    row_of = {tuple(float(g[k]) for k in ("mass_ratio", "vinf", "gamma")): k for k, g in enumerate(lines)}
+    drawn = False
+    for c in sorted(checks, key=lambda c: c["x"]):
+        k = row_of.get(tuple(float(v) for v in c["line"]))
+        if k is not None:
+            ax.plot(c["x"], k + 0.5, "D", ms=5, mfc=STATE_COLOURS.get(c["outcome"], "white"), mec="k", mew=0.7,
+                    label=None if drawn else f"the same point at {label} (its outcome's colour)")
+            drawn = True
 
 
 def figure_factors(groups: Sequence[dict[str, Any]], axis: str, label: str, context: str, paper_value: float):
