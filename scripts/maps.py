@@ -167,7 +167,7 @@ def cmd_record(args) -> int:
         folder = sweep_folder(name, args.particles)
         if (folder / "catalog.sqlite").exists():
             out = recorded_runs(name, args.particles)
-            print(f"{out}: {record_runs(folder, out)} finished run(s)")
+            print(f"{out}: {record_runs(folder, out, name)} finished run(s)")
     return 0
 
 

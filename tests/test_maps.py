@@ -309,6 +309,8 @@ def test_recorded_runs_gather_across_folders_and_are_adopted(plane, tmp_path):
     adoptable, foreign = read_adoptable(spec, out)
     assert len(adoptable) == len(X) * len(OUTCOMES) and foreign == 1
     assert {a.summary["outcome"] for a in adoptable} == {s for states in OUTCOMES.values() for s in states}
+    q_only = tmp_path / "sweep-q-N600.csv"  # the plane q has no line at v∞/v_esc = 1
+    assert record_runs(plane[0], q_only, "q") == len(X)
 
 
 def test_resolution_comparison_agrees_within_the_half_spacings():

@@ -38,17 +38,21 @@ def done_rows(folders: Sequence[Path]) -> list[dict[str, Any]]:
     return rows
 
 
-def record_runs(folder: Path, out: Path) -> int:
+def record_runs(folder: Path, out: Path, plane: str | None = None) -> int:
     """Writes the finished runs of the sweep ``folder`` to the summary file ``out`` (text, in the layout
     ``--adopt`` reads), keeping the rows an earlier record there holds of runs the folder does not have:
     a resolution's runs gather there over machines and years, and a later sweep of the same runs
-    adopts them instead of running them again.  Returns how many rows ``out`` holds."""
+    adopts them instead of running them again.  ``plane``: only the runs of its lines (a plane's
+    folder also holds the runs it adopted from the others).  Returns how many rows ``out`` holds."""
     import csv
 
     from ..files import write_text_atomic
     from ..report import summary_csv
 
     new = done_rows([folder])
+    if plane is not None:
+        lines = {tuple(p[k] for k in ("mass_ratio", "vinf", "gamma")) for p in PLANES[plane].points()}
+        new = [r for r in new if (r["mass_ratio"], r["vinf"], r["gamma"]) in lines]
     have = {r["folder"] for r in new}
     kept = []
     if out.exists():
@@ -56,7 +60,8 @@ def record_runs(folder: Path, out: Path) -> int:
             kept = [r for r in csv.DictReader(f) if r["status"] == "done" and r["folder"] not in have]
     rows = sorted(kept + new, key=lambda r: (float(r["mass_ratio"]), float(r["vinf"]), float(r["gamma"]),
                                              float(r["x"])))
-    write_text_atomic(out, summary_csv(rows))
+    if rows or out.exists():  # (no file for a plane with no runs of its own yet)
+        write_text_atomic(out, summary_csv(rows))
     return len(rows)
 
 
