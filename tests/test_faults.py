@@ -399,6 +399,39 @@ def _workers_of(pid: int) -> list[int]:
     return found
 
 
+_HOLD_LOCK = textwrap.dedent("""
+    import fcntl, sys, time
+    handle = open(sys.argv[1], "a+")
+    fcntl.flock(handle, fcntl.LOCK_EX)
+    print("held", flush=True)
+    time.sleep(float(sys.argv[2]))
+""")
+
+
+@pytest.mark.parametrize("held_for, marked", [(0.4, True), (30.0, False)])
+def test_a_lost_run_is_marked_once_its_dead_workers_lock_is_let_go(tmp_path, held_for, marked):
+    """The pool sees a killed worker gone a moment before the kernel has closed the worker's lock on
+    its run folder (CI, under load: run.json stayed 'running').  The coordinator waits that moment
+    out; a lock that a live process keeps is left alone."""
+    from protoimpact.run import record_lost_run
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "run.json").write_text(json.dumps({"status": "running"}))
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD_LOCK, str(folder / ".lock"), str(held_for)],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        t0 = time.monotonic()
+        assert record_lost_run(folder, "its worker died", patience=2.0) is marked
+        assert time.monotonic() - t0 < 3.0
+    finally:
+        holder.kill()
+        holder.wait()
+    info = json.loads((folder / "run.json").read_text())
+    assert info == ({"status": "failed", "error": "its worker died"} if marked else {"status": "running"})
+
+
 def test_a_worker_killed_with_its_run_fails_that_run_only_and_the_next_sweep_resumes_it(tmp_path):
     """kill -9 of the local pool's only worker while it runs (what the OOM killer does): that run
     is 'failed' in the catalogue and in its run.json, the sweep goes on with a new pool, exits 1

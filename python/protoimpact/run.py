@@ -51,7 +51,7 @@ from .snapshot import (MATERIAL_IMPACTOR, MATERIAL_TARGET, ORIGIN_IMPACTOR, ORIG
 from .state_file import read_state, state_problem, write_state
 from .stopping import raise_if_stop_requested
 
-__all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "RunFailed", "snapshot_times",
+__all__ = ["RunFolder", "prepare_run_folder", "start_run", "resume_run", "RunError", "RunFolderInUse", "RunFailed", "snapshot_times",
            "build_initial_conditions", "describe_collision", "run_lock", "record_lost_run", "HISTORY_COLUMNS"]
 
 HISTORY_COLUMNS = ("step", "time", "time_tP", "dt", "e_kin", "e_int", "e_grav", "e_tot",
@@ -60,6 +60,10 @@ HISTORY_COLUMNS = ("step", "time", "time_tP", "dt", "e_kin", "e_int", "e_grav", 
 
 class RunError(RuntimeError):
     """A run that cannot start or continue (the message says why and what to do)."""
+
+
+class RunFolderInUse(RunError):
+    """Another process holds the run folder's lock."""
 
 
 class RunFailed(RunError):
@@ -326,29 +330,42 @@ def run_lock(folder: RunFolder, wait: bool):
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
-            raise RunError(f"run folder {folder.path} is in use by another process") from None
+            raise RunFolderInUse(f"run folder {folder.path} is in use by another process") from None
         yield
     finally:
         handle.close()
 
 
-def record_lost_run(path: str | os.PathLike, reason: str) -> bool:
+#: how long a coordinator waits for a dead worker's run lock to be let go [s]: the kernel closes a
+#: killed process's files one by one, so the pool can see the worker gone (its sentinel pipe
+#: closed) a moment before the lock on the run folder is released
+LOST_RUN_PATIENCE = 5.0
+
+
+def record_lost_run(path: str | os.PathLike, reason: str, patience: float = LOST_RUN_PATIENCE) -> bool:
     """For a coordinator whose worker died with a run (killed, out of memory): when no process
-    works in the run folder and its run.json still says 'running' — nobody marked it, so its
-    process is gone — marks it 'failed' with ``reason``.  Returns whether it did."""
+    works in the run folder — its lock is free, or freed within ``patience`` seconds — and its
+    run.json still says 'running' — nobody marked it, so its process is gone — marks it 'failed'
+    with ``reason``.  Returns whether it did."""
     folder = RunFolder(path)
     if not folder.info.is_file():
         return False
-    try:
-        with run_lock(folder, wait=False):
-            info = folder.read_info()
-            if info.get("status") != "running":
+    deadline = time.monotonic() + patience
+    while True:
+        try:
+            with run_lock(folder, wait=False):
+                info = folder.read_info()
+                if info.get("status") != "running":
+                    return False
+                info.update(status="failed", error=reason)
+                write_json_atomic(folder.info, info)
+                return True
+        except RunFolderInUse:  # a process still stops it, or a dead one's files are still closing
+            if time.monotonic() >= deadline:
                 return False
-            info.update(status="failed", error=reason)
-            write_json_atomic(folder.info, info)
-            return True
-    except (RunError, OSError):  # in use (a process still stops it), or unwritable: leave it
-        return False
+            time.sleep(0.05)
+        except (RunError, OSError):  # unreadable or unwritable: leave it
+            return False
 
 
 def start_run(config: RunConfig, out: str | os.PathLike, *, quiet: bool = False,
