@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from protoimpact.maps.collect import collect, committed_rows, done_rows, plane_groups
+from protoimpact.maps.collect import collect, committed_rows, done_rows, line_of, plane_groups
 from protoimpact.files import write_json_atomic
 from protoimpact.maps.compare import (compare_lines, compare_points, format_comparison, format_points, is_whole,
                                      merge_comparisons)
@@ -121,22 +121,25 @@ def _rows(particles: int) -> list[dict]:
     """The finished runs of every plane at a resolution: its sweep folders', then the recorded runs
     (docs/maps/sweep-PLANE-NN.csv) and the committed lines (docs/maps/results.json) of folders that are
     gone, and at 21,200 the reproduction sweep's (the paper's line)."""
+    rows = done_rows([sweep_folder(name, particles) for name in PLANES])
+    points = {(*line_of(r), r["x"]) for r in rows}
+    for name in PLANES:  # the recorded runs of folders that are gone
+        rows += [r for r in _summary_rows(recorded_runs(name, particles)) if (*line_of(r), r["x"]) not in points]
+    run_lines = {line_of(r) for r in rows}
+    rows += [r for r in committed_rows(RESULTS, RESOLUTIONS[particles]) if line_of(r) not in run_lines]
+    if particles == 21200:
+        rows += _summary_rows(REPRODUCTION_SUMMARY)
+    return rows
+
+
+def _summary_rows(path: Path) -> list[dict]:
+    """The finished runs of a summary file (none if it is not there), their numbers as numbers."""
     import csv
 
-    rows = done_rows([sweep_folder(name, particles) for name in PLANES])
-    points = {(r["mass_ratio"], r["vinf"], r["gamma"], r["x"]) for r in rows}
-    for name in PLANES:  # the recorded runs of folders that are gone
-        if recorded_runs(name, particles).exists():
-            with recorded_runs(name, particles).open(newline="") as f:
-                recorded = [_numbers(r) for r in csv.DictReader(f)]
-            rows += [r for r in recorded if (r["mass_ratio"], r["vinf"], r["gamma"], r["x"]) not in points]
-    run_lines = {(r["mass_ratio"], r["vinf"], r["gamma"]) for r in rows}
-    rows += [r for r in committed_rows(RESULTS, RESOLUTIONS[particles])
-             if (r["mass_ratio"], r["vinf"], r["gamma"]) not in run_lines]
-    if particles == 21200 and REPRODUCTION_SUMMARY.exists():
-        with REPRODUCTION_SUMMARY.open(newline="") as f:
-            rows += [_numbers(r) for r in csv.DictReader(f) if r["status"] == "done"]
-    return rows
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        return [_numbers(r) for r in csv.DictReader(f) if r["status"] == "done"]
 
 
 def cmd_resolution(args) -> int:

@@ -18,7 +18,7 @@ from ..sweep.catalog import Catalog
 from ..sweep.planes import PLANES
 from .lines import group_by_line, line_results
 
-__all__ = ["collect", "done_rows", "committed_rows", "record_runs", "plane_groups", "RESULTS", "FIGURES"]
+__all__ = ["collect", "done_rows", "committed_rows", "record_runs", "line_of", "plane_groups", "RESULTS", "FIGURES"]
 
 RESULTS = "results.json"
 FIGURES = "figures"
@@ -51,8 +51,8 @@ def record_runs(folder: Path, out: Path, plane: str | None = None) -> int:
 
     new = done_rows([folder])
     if plane is not None:
-        lines = {tuple(p[k] for k in ("mass_ratio", "vinf", "gamma")) for p in PLANES[plane].points()}
-        new = [r for r in new if (r["mass_ratio"], r["vinf"], r["gamma"]) in lines]
+        lines = _plane_lines(plane)
+        new = [r for r in new if line_of(r) in lines]
     have = {r["folder"] for r in new}
     kept = []
     if out.exists():
@@ -65,10 +65,20 @@ def record_runs(folder: Path, out: Path, plane: str | None = None) -> int:
     return len(rows)
 
 
+def line_of(row: dict[str, Any]) -> tuple:
+    """The line a run or a group lies on: (M_i/M_t, v∞/v_esc, γ)."""
+    return (row["mass_ratio"], row["vinf"], row["gamma"])
+
+
+def _plane_lines(name: str) -> set[tuple]:
+    """The lines of plane ``name``."""
+    return {line_of(p) for p in PLANES[name].points()}
+
+
 def plane_groups(name: str, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """The groups of plane ``name`` among ``rows``: its lines, each with its plane's name."""
     plane = PLANES[name]
-    points = {tuple(p[k] for k in ("mass_ratio", "vinf", "gamma")) for p in plane.points()}
+    points = _plane_lines(name)
     groups = []
     for key, members in sorted(group_by_line(rows).items()):
         if key in points:
@@ -87,7 +97,7 @@ def committed_rows(results: Path, target_particles: int) -> list[dict[str, Any]]
     n_sph = RunConfig().n_sph
     rows, seen = [], set()
     for group in _committed_groups(results):
-        line = (group["mass_ratio"], group["vinf"], group["gamma"])
+        line = line_of(group)
         if line in seen or group["particles"] != [line_particles(target_particles, line[0], n_sph)]:
             continue
         seen.add(line)
