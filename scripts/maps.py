@@ -6,7 +6,7 @@ collect the results into docs/maps/ and render docs/maps.md.
     python scripts/maps.py compare PLANE|all --low N --high N   boundaries and f1, f2 side by side
     python scripts/maps.py resolution --low N --high N      every point run at both, and its brackets
     python scripts/maps.py record --particles N              the finished runs into docs/maps/sweep-PLANE-NN.csv
-    python scripts/maps.py collect --particles N [--extra PLANE=DIR ...]   docs/maps/, then docs/maps.md
+    python scripts/maps.py collect [--low N --high N] [--extra DIR ...]   docs/maps/, then docs/maps.md
     python scripts/maps.py render                            docs/maps.md from the committed files
 
 PLANE is q, vinf or gamma (protoimpact.sweep.planes); N names a resolution by its particle number at
@@ -16,9 +16,11 @@ can follow in the same folder).  Finished runs of the same configuration elsewhe
 run again: the reproduction sweep's (docs/reproduction/sweep.csv, the paper's line at 21,200), the
 recorded runs of every plane at that resolution (docs/maps/sweep-PLANE-NN.csv, written by `record`:
 small text files that carry a resolution's runs from machine to machine) and the other planes' (their
-summary.csv at the same resolution).  `collect` rewrites the planes whose sweep
-folders are here and keeps the committed lines of the others (planes run on different machines);
-`resolution` likewise keeps the committed comparison of the lines it has no runs of.
+summary.csv at the same resolution).  `collect` makes the maps from the runs of both resolutions —
+the sweep folders here, else the recorded runs, else the committed results.json (which keeps every
+run, the superseded ones too) — each stretch of a line at the resolution that governs it
+(protoimpact.maps.governing); `resolution` keeps the committed comparison of the lines it has no
+runs of.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from protoimpact.maps.collect import collect, committed_rows, done_rows, line_of, plane_groups
+from protoimpact.maps.collect import committed_rows, done_rows, line_of, plane_groups
 from protoimpact.files import write_json_atomic
 from protoimpact.maps.compare import (compare_lines, compare_points, format_comparison, format_points, is_whole,
                                      merge_comparisons)
@@ -174,28 +176,13 @@ def cmd_record(args) -> int:
     return 0
 
 
-def _checks(particles: int) -> tuple[list[dict], str]:
-    """The points of the planes run again at the highest resolution compared with ``particles``
-    (docs/maps/resolution-LOW-HIGH.json), as the phase diagrams' checks, and that resolution's name."""
-    import json
-
-    files = sorted(RESULTS.glob(f"resolution-{particles}-*.json"), key=lambda p: int(p.stem.split("-")[-1]))
-    if not files:
-        return [], ""
-    data = json.loads(files[-1].read_text())
-    label = f"{data['high']:,} particles (N_t = {RESOLUTIONS[data['high']]:,})"
-    return [{"line": p["line"], "x": p["x"], "outcome": p["outcome"][1]} for p in data["points"]], label
-
-
 def cmd_collect(args) -> int:
-    folders = {name: [sweep_folder(name, args.particles)] for name in PLANES}
-    for item in args.extra:
-        name, _, path = item.partition("=")
-        if name not in PLANES or not path:
-            raise SystemExit(f"maps: error: --extra {item!r}: PLANE=DIR with PLANE one of {', '.join(PLANES)}")
-        folders[name].append(Path(path))
-    checks, label = _checks(args.particles)
-    print(collect(RESULTS, folders, checks=checks, checks_label=label))
+    from protoimpact.maps.collect import collect_governed
+
+    low = _rows(args.low) + done_rows([Path(p) for p in args.extra])
+    high = _rows(args.high)
+    label = f"{args.low:,} particles (N_t = {RESOLUTIONS[args.low]:,})"
+    print(collect_governed(RESULTS, low, high, label, log=print))
     DOCUMENT.write_text(render())
     print(DOCUMENT)
     return 0
@@ -265,10 +252,12 @@ def main(argv: list[str] | None = None) -> int:
                                       "(text; later runs on any machine adopt them)")
     o.add_argument("--particles", type=_resolution, required=True)
     o.set_defaults(func=cmd_record)
-    k = sub.add_parser("collect", help="docs/maps/results.json and figures from the sweeps, then docs/maps.md")
-    k.add_argument("--particles", type=_resolution, required=True)
-    k.add_argument("--extra", action="append", default=[], metavar="PLANE=DIR",
-                   help="another sweep folder of a plane at the same resolution (other seeds: an ensemble)")
+    k = sub.add_parser("collect", help="docs/maps/results.json and figures from the runs of two resolutions, each "
+                                       "stretch of a line at the one that governs it; then docs/maps.md")
+    k.add_argument("--low", type=_resolution, default=2120)
+    k.add_argument("--high", type=_resolution, default=21200)
+    k.add_argument("--extra", action="append", default=[], metavar="DIR",
+                   help="another sweep folder at the lower resolution (other seeds: an ensemble)")
     k.set_defaults(func=cmd_collect)
     d = sub.add_parser("render", help="docs/maps.md from the committed files")
     d.set_defaults(func=cmd_render)

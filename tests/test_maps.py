@@ -65,6 +65,8 @@ def test_groups_extend_the_reproduction_schema(plane):
     run = parabolic["runs"][0]
     assert run["laws"]["gki"] == "merging" and run["laws"]["b"] == pytest.approx(math.sqrt(0.3))
     assert run["merged_total"] == pytest.approx(1.0)
+    # a merger leaves no aggregate (no largest aggregate, not one of mass 0); a multiple impact keeps its own
+    assert run["largest_mass"] is None and parabolic["runs"][1]["largest_mass"] == pytest.approx(0.7)
     assert parabolic["runs"][-1]["laws"]["gki"] == "no contact"  # x = 2: no contact
 
 
@@ -408,3 +410,47 @@ def test_a_line_is_whole_only_with_every_x_of_the_core_grid():
     assert is_whole(line)
     assert not is_whole({"runs": [{"x": x} for x in CORE_X if x != 1.3]})
     assert not is_whole({"runs": [{"x": 0.5}, {"x": 0.55}]})  # spot checks
+
+
+def test_the_higher_resolution_governs_the_stretches_it_was_run_on():
+    """Along a line, the higher resolution's points no farther than MAX_GAP apart make a stretch it
+    governs from its first x to its last; the lower resolution's runs there are superseded."""
+    from protoimpact.maps.governing import governing_rows, stretches
+
+    assert stretches([0.9, 0.6, 0.65, 0.75, 1.5]) == [(0.6, 0.75), (0.9, 0.9), (1.5, 1.5)]
+    line = {"mass_ratio": 0.06, "vinf": 0.0, "gamma": 4.0}
+    low = [{**line, "x": x, "particles": 2120} for x in (0.5, 0.6, 0.625, 0.7, 0.8, 0.9, 1.0)]
+    low.append({**line, "gamma": 3.0, "x": 0.7, "particles": 2120})  # another line: not touched
+    high = [{**line, "x": x, "particles": 21200} for x in (0.6, 0.7, 1.0)]
+    governing, superseded = governing_rows(low, high)
+    assert sorted((r["x"], r["particles"]) for r in superseded) == [(0.6, 2120), (0.625, 2120), (0.7, 2120),
+                                                                    (1.0, 2120)]
+    assert sorted((r["gamma"], r["x"], r["particles"]) for r in governing) == [
+        (3.0, 0.7, 2120), (4.0, 0.5, 2120), (4.0, 0.6, 21200), (4.0, 0.7, 21200), (4.0, 0.8, 2120),
+        (4.0, 0.9, 2120), (4.0, 1.0, 21200)]
+
+
+def test_a_map_of_two_resolutions_keeps_every_run_and_marks_the_superseded(plane, tmp_path):
+    """collect_governed: a line's stretch run again at a higher resolution takes that resolution's
+    outcomes (and moves the boundary); the lower resolution's runs there stay in results.json as
+    superseded and come back as rows of their resolution; rows of a summary file (no configuration)
+    get the laws' prediction from their point."""
+    from protoimpact.maps.collect import collect_governed, committed_rows, done_rows
+
+    low = done_rows([plane[0]])
+    # at the higher resolution the parabolic line's 0.6 merges: merging ends between 0.6 and 0.9
+    high = [{**{k: r[k] for k in ("x", "mass_ratio", "vinf", "gamma", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b",
+                                   "L_e", "largest_mass", "largest_L_orb", "largest_l_spec", "n_aggregates")},
+             "particles": 6360, "outcome": "merging" if r["x"] == 0.6 else r["outcome"]}
+            for r in low if r["vinf"] == 0.0 and r["x"] in (0.3, 0.6)]
+    maps = tmp_path / "maps"
+    data = json.loads(collect_governed(maps, low, high, "636 particles", log=lambda m: None).read_text())
+    parabolic = next(g for g in data["groups"] if g["vinf"] == 0.0)
+    assert parabolic["particles"] == [636, 6360]
+    assert [(r["x"], r["particles"]) for r in parabolic["runs"]] == [(0.3, 6360), (0.6, 6360), (0.9, 636),
+                                                                     (1.2, 636), (2.0, 636)]
+    assert [(r["x"], r["outcome"]) for r in parabolic["superseded"]] == [(0.3, "merging"), (0.6, "multiple impact")]
+    assert parabolic["merging_boundary"]["between"] == [0.6, 0.9]
+    assert parabolic["runs"][1]["laws"]["gki"] == "merging"  # from the point: the row has no configuration
+    assert len(committed_rows(maps, 600)) == len(low) and len(committed_rows(maps, 6000)) == len(high)
+    assert (maps / "figures" / "phase-diagram-vinf.png").exists()

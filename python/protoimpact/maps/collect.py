@@ -18,7 +18,7 @@ from ..sweep.catalog import Catalog
 from ..sweep.planes import PLANES
 from .lines import group_by_line, line_results
 
-__all__ = ["collect", "done_rows", "committed_rows", "record_runs", "line_of", "plane_groups", "RESULTS", "FIGURES"]
+__all__ = ["collect", "collect_governed", "done_rows", "committed_rows", "record_runs", "line_of", "plane_groups", "RESULTS", "FIGURES"]
 
 RESULTS = "results.json"
 FIGURES = "figures"
@@ -75,22 +75,26 @@ def _plane_lines(name: str) -> set[tuple]:
     return {line_of(p) for p in PLANES[name].points()}
 
 
-def plane_groups(name: str, rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The groups of plane ``name`` among ``rows``: its lines, each with its plane's name."""
+def plane_groups(name: str, rows: Sequence[dict[str, Any]], superseded: Sequence[dict[str, Any]] = ()
+                 ) -> list[dict[str, Any]]:
+    """The groups of plane ``name`` among ``rows``: its lines, each with its plane's name (and the
+    ``superseded`` runs of each, :func:`.lines.line_results`)."""
     plane = PLANES[name]
     points = _plane_lines(name)
+    replaced = group_by_line(superseded)
     groups = []
     for key, members in sorted(group_by_line(rows).items()):
         if key in points:
-            groups.append({"plane": name, **line_results(members)})
+            groups.append({"plane": name, **line_results(members, replaced.get(key, ()))})
     return sorted(groups, key=lambda g: g[plane.axis])
 
 
 def committed_rows(results: Path, target_particles: int) -> list[dict[str, Any]]:
     """The runs of the committed results.json in ``results`` as rows (x, mass_ratio, vinf, gamma,
-    particles, outcome and the fractions), of the lines run at the resolution of ``target_particles``
-    target particles: the lines whose sweep folders are gone can still be compared point by point.
-    A line appears once although the paper's line is in every plane."""
+    particles, outcome, the fractions, the merged total and the laws' prediction) at the resolution of
+    ``target_particles`` target particles, the superseded ones included: the lines whose sweep folders
+    are gone can still be compared point by point and collected again.  A line appears once although
+    the paper's line is in every plane."""
     from ..config import RunConfig
     from ..sweep.plan import line_particles
 
@@ -98,10 +102,12 @@ def committed_rows(results: Path, target_particles: int) -> list[dict[str, Any]]
     rows, seen = [], set()
     for group in _committed_groups(results):
         line = line_of(group)
-        if line in seen or group["particles"] != [line_particles(target_particles, line[0], n_sph)]:
+        if line in seen:
             continue
         seen.add(line)
-        rows += [{"mass_ratio": line[0], "vinf": line[1], "gamma": line[2], **run} for run in group["runs"]]
+        particles = line_particles(target_particles, line[0], n_sph)
+        rows += [{"mass_ratio": line[0], "vinf": line[1], "gamma": line[2], **run}
+                 for run in [*group["runs"], *group.get("superseded", ())] if run["particles"] == particles]
     return rows
 
 
@@ -127,24 +133,48 @@ def collect(results: Path, planes: dict[str, Sequence[Path]], log: Callable[[str
     are drawn from its lines, with ``checks`` — the same points at another resolution (the points of
     :func:`.compare.compare_points` as "line", "x", "outcome"; ``checks_label`` names it) — on the
     phase diagram."""
+    committed = _committed_groups(results)
+    by_plane: dict[str, list[dict[str, Any]]] = {}
+    for name, folders in planes.items():
+        if not any((f / "catalog.sqlite").exists() for f in folders):
+            by_plane[name] = [g for g in committed if g.get("plane") == name]
+            log(f"plane {name}: no sweep folder; {len(by_plane[name])} line(s) kept from {results / RESULTS}")
+        else:
+            plane_rows = done_rows(folders)
+            by_plane[name] = plane_groups(name, plane_rows)
+            log(f"plane {name}: {len(by_plane[name])} line(s), {len(plane_rows)} finished run(s) from "
+                f"{sum((f / 'catalog.sqlite').exists() for f in folders)} sweep folder(s)")
+    return _write(results, by_plane, checks, checks_label)
+
+
+def collect_governed(results: Path, low: Sequence[dict[str, Any]], high: Sequence[dict[str, Any]],
+                     low_label: str, log: Callable[[str], None] = print) -> Path:
+    """Writes results.json and the planes' figures into ``results`` from the runs of two resolutions,
+    each stretch of a line at the resolution that governs it (:mod:`.governing`); returns results.json.
+    The phase diagrams mark the superseded runs (``low_label`` names their resolution)."""
+    from .governing import governing_rows
+
+    governing, superseded = governing_rows(low, high)
+    by_plane = {name: plane_groups(name, governing, superseded) for name in PLANES}
+    for name, groups in by_plane.items():
+        log(f"plane {name}: {len(groups)} line(s), {sum(g['n_runs'] for g in groups)} governing run(s), "
+            f"{sum(len(g['superseded']) for g in groups)} superseded")
+    checks = [{"line": list(line_of(g)), "x": r["x"], "outcome": r["outcome"]}
+              for groups in by_plane.values() for g in groups for r in g["superseded"]]
+    return _write(results, by_plane, checks, low_label)
+
+
+def _write(results: Path, by_plane: dict[str, list[dict[str, Any]]], checks: Sequence[dict[str, Any]],
+           checks_label: str) -> Path:
+    """results.json of the planes' groups, and each plane's figures."""
     from ..report import INTEGRATION_RULE
 
     results.mkdir(parents=True, exist_ok=True)
-    committed = _committed_groups(results)
-    groups: list[dict[str, Any]] = []
-    for name, folders in planes.items():
-        if not any((f / "catalog.sqlite").exists() for f in folders):
-            found = [g for g in committed if g.get("plane") == name]
-            log(f"plane {name}: no sweep folder; {len(found)} line(s) kept from {results / RESULTS}")
-        else:
-            plane_rows = done_rows(folders)
-            found = plane_groups(name, plane_rows)
-            log(f"plane {name}: {len(found)} line(s), {len(plane_rows)} finished run(s) from "
-                f"{sum((f / 'catalog.sqlite').exists() for f in folders)} sweep folder(s)")
-        _plane_figures(results / FIGURES, name, found, checks, checks_label)
-        groups += found
+    for name, groups in by_plane.items():
+        _plane_figures(results / FIGURES, name, groups, checks, checks_label)
     out = results / RESULTS
-    write_json_atomic(out, {"version": __version__, "integration_rule": INTEGRATION_RULE, "groups": groups})
+    write_json_atomic(out, {"version": __version__, "integration_rule": INTEGRATION_RULE,
+                            "groups": [g for groups in by_plane.values() for g in groups]})
     return out
 
 

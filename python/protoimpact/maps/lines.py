@@ -18,7 +18,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from ..analysis.outcome import NOT_COLLIDED, merging_boundary, phase_spans
-from ..config import from_dict
+from ..config import RunConfig, from_dict
 from ..crosssection import cross_section_factors, effective_radius_factor
 from ..scaling_laws import merging_boundary_x, predict_encounter
 
@@ -28,7 +28,7 @@ __all__ = ["line_results", "phase_boundaries", "group_by_line", "ensemble_mean",
 LAWS = ("gki", "ls2012", "sl2012")
 #: per run, from the catalogue's columns
 RUN_FIELDS = ("x", "outcome", "M_m", "M_b", "M_e", "M_iso", "L_m", "L_b", "L_e", "largest_mass", "largest_L_orb",
-              "largest_l_spec", "largest_class", "particles")
+              "largest_l_spec", "particles")
 
 
 def group_by_line(rows: Iterable[Any]) -> dict[tuple[float, float, float], list[Any]]:
@@ -88,21 +88,28 @@ def _result(row: Any) -> dict[str, Any]:
 
 def _run_record(row: Any) -> dict[str, Any]:
     """A run's record: its catalogue values, the merged total mass (the largest remnant as LS2012
-    counts it: central body and merging aggregates, over M_t + M_i), and the laws' prediction."""
-    rec = {k: row[k] for k in RUN_FIELDS if k in row.keys()}
-    if rec.get("largest_class") is None:  # no aggregate: no largest aggregate to report
+    counts it: central body and merging aggregates, over M_t + M_i), and the laws' prediction.  A row
+    that is itself a record (of a committed results.json) keeps its merged total and prediction."""
+    keys = row.keys()
+    rec = {k: row[k] for k in RUN_FIELDS if k in keys}
+    if "n_aggregates" in keys and not row["n_aggregates"]:  # no aggregate: no largest aggregate to report
         for k in ("largest_mass", "largest_L_orb", "largest_l_spec"):
             rec[k] = None
     total = _result(row).get("redistribution", {}).get("total", {})
-    rec["merged_total"] = total.get("M_m")
-    rec["laws"] = _prediction(row)
+    rec["merged_total"] = total.get("M_m", row["merged_total"] if "merged_total" in keys else None)
+    rec["laws"] = _prediction(row) or (row["laws"] if "laws" in keys else None)
     return rec
 
 
 def _config(row: Any):
+    """The run's configuration: the catalogue's, else (a row of a summary file or of a committed
+    record) the default run at the row's point, whose encounter — all the laws need — is the same."""
+    keys = row.keys()
     try:
-        return from_dict(json.loads(row["config"]), "catalogue row")
-    except Exception:  # (a row without a configuration: adopted from an old summary)
+        if "config" in keys and row["config"]:
+            return from_dict(json.loads(row["config"]), "catalogue row")
+        return RunConfig(**{k: row[k] for k in ("x", "mass_ratio", "vinf", "gamma", "particles")})
+    except Exception:  # (a row the configuration refuses)
         return None
 
 
@@ -121,8 +128,10 @@ def _scaling(members: Sequence[Any]) -> dict[str, Any]:
             for law in LAWS}
 
 
-def line_results(members: Sequence[Any]) -> dict[str, Any]:
-    """The group of one line (module docstring) from its finished runs, sorted or not."""
+def line_results(members: Sequence[Any], superseded: Sequence[Any] = ()) -> dict[str, Any]:
+    """The group of one line (module docstring) from its finished runs, sorted or not; ``superseded``:
+    runs of the line at another resolution that these replace (:mod:`.governing`), kept as records
+    under "superseded" and used for nothing else."""
     members = sorted(members, key=lambda r: r["x"])
     first = members[0]
     x = [r["x"] for r in members]
@@ -136,4 +145,5 @@ def line_results(members: Sequence[Any]) -> dict[str, Any]:
         "runs": [_run_record(r) for r in members],
         "merging_boundary": merging_boundary(x, states),
         "scaling": _scaling(members),
+        "superseded": [_run_record(r) for r in sorted(superseded, key=lambda r: r["x"])],
     }

@@ -19,6 +19,7 @@ from ..sweep.planes import PLANES, RESOLUTIONS, START_FACTOR, body_table, plane_
 from .collect import FIGURES, RESULTS
 from .compare import bracket_shift
 from .estimate import COSTS, adopted_folders, estimate
+from .governing import stretches
 from .lines import LAWS
 
 __all__ = ["render", "NOT_RUN"]
@@ -31,9 +32,16 @@ python scripts/maps.py estimate                       # runs and hours of each p
 python scripts/maps.py run all --particles 2120       # the three planes into sweeps/map-{q,vinf,gamma}-N2120
 python scripts/maps.py run q --particles 21200 --lines 0.01,1   # a few lines at the higher resolution
 python scripts/maps.py compare q --low 2120 --high 21200        # do the boundaries agree?
-python scripts/maps.py collect --particles 2120       # docs/maps/results.json and docs/maps/figures/
+python scripts/maps.py resolution --low 2120 --high 21200       # every point run at both, side by side
+python scripts/maps.py record --particles 21200       # the finished runs as text: docs/maps/sweep-PLANE-N21200.csv
+python scripts/maps.py collect --low 2120 --high 21200          # docs/maps/results.json and docs/maps/figures/
 python scripts/maps.py render                         # this document
 ```
+`collect` makes each line of both resolutions' runs: where 21,200 was run — each stretch of its points
+no farther than 0.1 apart, from the first to the last — 21,200 governs and the 2,120 runs there are
+superseded (kept in results.json under "superseded", used for nothing else); elsewhere 2,120 governs
+(`protoimpact.maps.governing`).  A boundary between a run of each resolution is a boundary like any
+other.
 `run` is `protoimpact sweep` on the plane's specification (resumable: run it again after a stop); the
 same planes run as `protoimpact sweep --preset map-q|map-vinf|map-gamma --out DIR` (2,120 particles;
 add `--target-particles 20000` for 21,200), and `protoimpact report DIR` draws the plane's figures."""
@@ -197,6 +205,15 @@ def _boundaries(grp: dict[str, Any]) -> str:
     return "; ".join(f"{b['from']} → {b['to']} {b['x']:.3f} ± {b['uncertainty']:.3f}" for b in grp["boundaries"]) or "—"
 
 
+def _higher_stretches(grp: dict[str, Any]) -> str:
+    """The stretches of x that a line's higher resolution governs ("—": one resolution only)."""
+    if len(grp["particles"]) < 2:
+        return "—"
+    top = max(grp["particles"])
+    return ", ".join(f"{a:g}" if a == b else f"{a:g}–{b:g}"
+                     for a, b in stretches(r["x"] for r in grp["runs"] if r["particles"] == top))
+
+
 def _plane_results(name: str, groups: Sequence[dict[str, Any]], results: Path) -> list[str]:
     plane = PLANES[name]
     lines = ["", f"### Plane {name}: x × {plane.label}", ""]
@@ -204,26 +221,28 @@ def _plane_results(name: str, groups: Sequence[dict[str, Any]], results: Path) -
         path = results / FIGURES / f"{figure}-{name}.png"
         if path.exists():
             lines.append(f"![{figure} over x and {plane.label}](maps/{FIGURES}/{path.name})")
-    lines += ["", f"| {plane.label} | N | runs | boundaries (x ± half gap) | f₁, f₂ (M_m) | f₁, f₂ (M_m + M_b) | "
-              "end of merging: ours | GKI2012 | LS2012 | SL2012 |", "|" + "---|" * 10]
+    lines += ["", f"| {plane.label} | N | x at the higher N | runs | boundaries (x ± half gap) | f₁, f₂ (M_m) | "
+              "f₁, f₂ (M_m + M_b) | end of merging: ours | GKI2012 | LS2012 | SL2012 |", "|" + "---|" * 11]
     for grp in groups:
         t3 = grp["table3"]
         ours = grp.get("merging_boundary")
         law = grp.get("scaling") or {}
         factors = [f"{t3[m]['f1']:.2f}, {t3[m]['f2']:.2f}" if m in t3 else "—" for m in ("M_m", "M_m+M_b")]
-        lines.append(f"| {grp[plane.axis]:g} | {', '.join(f'{n:,}' for n in grp['particles'])} | {grp['n_runs']} | "
+        lines.append(f"| {grp[plane.axis]:g} | {', '.join(f'{n:,}' for n in grp['particles'])} | "
+                     f"{_higher_stretches(grp)} | {grp['n_runs']} | "
                      f"{_boundaries(grp)} | {factors[0]} | {factors[1]} | "
                      f"{_fmt(ours['x'], '.3f') + ' ± ' + _fmt(ours['uncertainty'], '.3f') if ours else '—'} | "
                      + " | ".join(_fmt(law.get(k), ".3f") for k in LAWS) + " |")
     lines += ["", "Merged mass M_m/M_i and angular momentum L_m/L_ini, and the largest remnant (ours: central "
               "body and merging aggregates over M_t + M_i; LS2012's universal law) of the runs that reach "
-              "contact:", "", f"| {plane.label} | x | outcome | M_m | L_m | M_lr ours | M_lr LS2012 | LS2012 | SL2012 |",
-              "|" + "---|" * 9]
+              "contact:", "", f"| {plane.label} | x | N | outcome | M_m | L_m | M_lr ours | M_lr LS2012 | LS2012 | SL2012 |",
+              "|" + "---|" * 10]
     for grp in groups:
         for r in grp["runs"]:
             laws = r.get("laws") or {}
             if r["x"] < 1.0:
-                lines.append(f"| {grp[plane.axis]:g} | {r['x']:g} | {r['outcome']} | {_fmt(r.get('M_m'))} | "
+                lines.append(f"| {grp[plane.axis]:g} | {r['x']:g} | {r['particles']:,} | {r['outcome']} | "
+                             f"{_fmt(r.get('M_m'))} | "
                              f"{_fmt(r.get('L_m'))} | {_fmt(r.get('merged_total'), '.4f')} | "
                              f"{_fmt(laws.get('m_lr'), '.4f')} | {laws.get('ls2012', '—')} | {laws.get('sl2012', '—')} |")
     return lines
@@ -250,9 +269,10 @@ def render(results: Path, reproduction_summary: Path | None = None) -> str:
     resolution = _resolution_section(results)
     lines += (["", *resolution] if resolution else []) + ["", "## Results"]
     if resolution:
-        lines += ["", "On each phase diagram, the diamonds above a line are the points of the resolution section "
-                  "run at the higher resolution, filled with the colour of their outcome there: a diamond of "
-                  "another colour than the cell below it is a point whose outcome the resolution changes."]
+        lines += ["", "On each phase diagram, the cells are the governing runs and the diamonds above a line the "
+                  "2,120-particle runs that the 21,200-particle runs supersede, filled with the colour of their "
+                  "outcome: a diamond of another colour than the cell below it is a point whose outcome the "
+                  "resolution changes."]
     groups = data.get("groups", [])
     if not groups:
         lines += ["", NOT_RUN]
