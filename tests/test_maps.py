@@ -454,3 +454,8 @@ def test_a_map_of_two_resolutions_keeps_every_run_and_marks_the_superseded(plane
     assert parabolic["runs"][1]["laws"]["gki"] == "merging"  # from the point: the row has no configuration
     assert len(committed_rows(maps, 600)) == len(low) and len(committed_rows(maps, 6000)) == len(high)
     assert (maps / "figures" / "phase-diagram-vinf.png").exists()
+    # a line whose governing runs carry no largest remnant draws its superseded runs', named by their N
+    bare = {**parabolic, "runs": [{**r, "merged_total": None} for r in parabolic["runs"]]}
+    fig = mf.figure_largest_remnant([bare], "vinf", "v∞/v_esc", "ctx")
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "ours at N = 636, v∞/v_esc = 0" in labels and not any(t.startswith("ours, ") for t in labels)

@@ -122,17 +122,28 @@ def figure_factors(groups: Sequence[dict[str, Any]], axis: str, label: str, cont
 
 def figure_largest_remnant(groups: Sequence[dict[str, Any]], axis: str, label: str, context: str):
     """The largest remnant (central body and merging aggregates) over M_t + M_i against x, ours
-    (solid) and LS2012's (dashed), for the runs that reach contact (x < 1)."""
+    (solid) and LS2012's (dashed), for the runs that reach contact (x < 1).  A line whose governing
+    runs carry no largest remnant (runs read from a summary file) shows its superseded runs' instead,
+    dotted and named by their N."""
     fig, axes = _figure(1, 3.6)
     ax = axes[0]
     colours = iter(__import__("matplotlib").colormaps["viridis"](np.linspace(0, 0.9, max(1, len(groups)))))
+
+    def contact(runs):
+        return [r for r in runs if r["x"] < 1.0 and r.get("laws") and r["outcome"] != NOT_COLLIDED]
+
     for grp in _rows(groups, axis):
         colour = next(colours)
-        runs = [r for r in grp["runs"] if r["x"] < 1.0 and r.get("laws") and r["outcome"] != NOT_COLLIDED]
+        runs = contact(grp["runs"])
         ours = [(r["x"], r["merged_total"]) for r in runs if r.get("merged_total") is not None]
         theirs = [(r["x"], r["laws"]["m_lr"]) for r in runs if r["laws"].get("m_lr") is not None]
+        stand_in = [r for r in contact(grp.get("superseded", ())) if r.get("merged_total") is not None]
         if ours:
             ax.plot(*zip(*ours), "o-", color=colour, ms=3, lw=1, label=f"ours, {label} = {grp[axis]:g}")
+        elif stand_in:
+            n = ", ".join(f"{v:,}" for v in sorted({r["particles"] for r in stand_in}))
+            ax.plot([r["x"] for r in stand_in], [r["merged_total"] for r in stand_in], "o:", color=colour, ms=3,
+                    lw=1, label=f"ours at N = {n}, {label} = {grp[axis]:g}")
         if theirs:
             ax.plot(*zip(*theirs), "--", color=colour, lw=1, label=f"LS2012, {label} = {grp[axis]:g}")
     ax.set_xlabel(r"$x = r_{\min}/(R_t + R_i)$")
