@@ -127,10 +127,10 @@ def _rows(particles: int) -> list[dict]:
     points = {(*line_of(r), r["x"]) for r in rows}
     for name in PLANES:  # the recorded runs of folders that are gone
         rows += [r for r in _summary_rows(recorded_runs(name, particles)) if (*line_of(r), r["x"]) not in points]
-    run_lines = {line_of(r) for r in rows}
-    rows += [r for r in committed_rows(RESULTS, RESOLUTIONS[particles]) if line_of(r) not in run_lines]
     if particles == 21200:
         rows += _summary_rows(REPRODUCTION_SUMMARY)
+    run_lines = {line_of(r) for r in rows}  # (the committed results.json holds these lines' runs too)
+    rows += [r for r in committed_rows(RESULTS, RESOLUTIONS[particles]) if line_of(r) not in run_lines]
     return rows
 
 
