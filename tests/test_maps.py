@@ -459,3 +459,28 @@ def test_a_map_of_two_resolutions_keeps_every_run_and_marks_the_superseded(plane
     fig = mf.figure_largest_remnant([bare], "vinf", "v∞/v_esc", "ctx")
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert "ours at N = 636, v∞/v_esc = 0" in labels and not any(t.startswith("ours, ") for t in labels)
+
+
+def test_collecting_again_reads_each_run_once(load_script, tmp_path, monkeypatch):
+    """`maps.py collect` reads the committed results.json only for lines no other source holds: the
+    paper's line at 21,200 (the reproduction summary's) is not counted again from the file the first
+    collect wrote."""
+    import argparse
+
+    from protoimpact.report import SUMMARY_COLUMNS, summary_csv
+
+    maps = load_script("maps")
+    for name, path in (("SWEEPS", "sweeps"), ("RESULTS", "maps"), ("REPRODUCTION_SUMMARY", "sweep.csv"),
+                       ("DOCUMENT", "maps.md")):
+        monkeypatch.setattr(maps, name, tmp_path / path)
+    rows = [{**dict.fromkeys(SUMMARY_COLUMNS, ""), **_summary(state, x), "x": x, "mass_ratio": 0.06, "vinf": 0.0,
+             "gamma": 4.0, "particles": 21200, "status": "done", "folder": f"x{x}"}
+            for x, state in zip(X, OUTCOMES[0.0])]
+    (tmp_path / "sweep.csv").write_text(summary_csv(rows))
+    args = argparse.Namespace(low=2120, high=21200, extra=[])
+    counts = []
+    for _ in range(2):
+        assert maps.cmd_collect(args) == 0
+        groups = json.loads((tmp_path / "maps" / "results.json").read_text())["groups"]
+        counts.append([g["n_runs"] for g in groups])
+    assert counts == [[len(X)] * 3] * 2  # the paper's line in each plane, once per x
