@@ -1,6 +1,8 @@
 """Collecting the outcome maps: from the planes' sweep folders to the small committed files of
 docs/maps/ — results.json (a ``groups`` list, each line's group of :func:`.lines.line_results` with
-its ``plane``) and the planes' figures (PNG).  Catalogues are read read-only (a sweep may run)."""
+its ``plane``) and the planes' figures (PNG): :func:`collect` from one resolution's folders,
+:func:`collect_governed` from the runs of two, each stretch of a line at the one that governs it (what
+``scripts/maps.py collect`` writes).  Catalogues are read read-only (a sweep may run)."""
 
 from __future__ import annotations
 
@@ -18,7 +20,8 @@ from ..sweep.catalog import Catalog
 from ..sweep.planes import PLANES
 from .lines import group_by_line, line_results
 
-__all__ = ["collect", "collect_governed", "done_rows", "committed_rows", "record_runs", "line_of", "plane_groups", "RESULTS", "FIGURES"]
+__all__ = ["collect", "collect_governed", "done_rows", "committed_rows", "record_runs", "line_of", "plane_groups",
+           "RESULTS", "FIGURES"]
 
 RESULTS = "results.json"
 FIGURES = "figures"
