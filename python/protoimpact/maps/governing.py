@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from .collect import line_of
 from .lines import group_by_line
 
 __all__ = ["governing_rows", "stretches", "MAX_GAP"]
@@ -41,6 +42,6 @@ def governing_rows(low: Sequence[Any], high: Sequence[Any], max_gap: float = MAX
     spans = {line: stretches((r["x"] for r in rows), max_gap) for line, rows in group_by_line(high).items()}
     governing, superseded = list(high), []
     for r in low:
-        inside = any(a - 1e-9 <= r["x"] <= b + 1e-9 for a, b in spans.get((r["mass_ratio"], r["vinf"], r["gamma"]), ()))
+        inside = any(a - 1e-9 <= r["x"] <= b + 1e-9 for a, b in spans.get(line_of(r), ()))
         (superseded if inside else governing).append(r)
     return governing, superseded

@@ -97,7 +97,7 @@ def _run_record(row: Any) -> dict[str, Any]:
             rec[k] = None
     total = _result(row).get("redistribution", {}).get("total", {})
     rec["merged_total"] = total.get("M_m", row["merged_total"] if "merged_total" in keys else None)
-    rec["laws"] = _prediction(row) or (row["laws"] if "laws" in keys else None)
+    rec["laws"] = (row["laws"] if "laws" in keys else None) or _prediction(row)  # (a record keeps its own)
     return rec
 
 
