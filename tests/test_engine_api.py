@@ -51,16 +51,32 @@ def test_hydro_accelerations_from_given_state_equal_engine_forces():
     np.testing.assert_allclose(acc, sim.acc_hydro, rtol=1e-12, atol=1e-12 * np.abs(acc).max())
 
 
-def test_checkpoint_restore_is_bitwise():
+@pytest.mark.parametrize("list_skin", [0.0, 0.2])
+def test_checkpoint_restore_is_bitwise(list_skin, tmp_path):
+    """Through the state file of run checkpoints; with lists that last (``list_skin``) the
+    checkpoint carries the positions and h of their search, and the restored run rebuilds them."""
+    import h5py
+
+    from protoimpact.state_file import LIST_ARRAYS, read_state, write_state
+
     pos, vel, m, h = ball(800, seed=4)
-    a = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    a = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4, list_skin=list_skin)
     a.step(3)
-    b = engine.Simulation.restore(a.checkpoint(), gamma=4.0, K=K4)
+    state = a.checkpoint()
+    assert all(k in state for k in LIST_ARRAYS) == (list_skin > 0)
+    with h5py.File(tmp_path / "state.h5", "w") as f:
+        write_state(f.create_group("state"), state)
+    with h5py.File(tmp_path / "state.h5", "r") as f:
+        state = read_state(f["state"])
+    b = engine.Simulation.restore(state, gamma=4.0, K=K4, list_skin=list_skin)
     a.step(4)
     b.step(4)
     assert a.time == b.time
     np.testing.assert_array_equal(a.positions, b.positions)
     np.testing.assert_array_equal(a.velocities, b.velocities)
+    if list_skin > 0:
+        t = b.timers()
+        assert t["groups_filtered"] > 0, t
 
 
 def test_advance_to_hits_time_and_callback_can_stop():

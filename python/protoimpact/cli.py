@@ -313,7 +313,7 @@ def cmd_encounter(args: argparse.Namespace) -> int:
 #: `protoimpact run` flags: RunConfig keys (protoimpact.config.RUN_KEYS gives each its type, meaning and
 #: default; flags left out keep the config file's or default value)
 RUN_FLAGS = ("x", "particles", "mass_ratio", "gamma", "vinf", "separation", "t_end", "snapshot_every", "seed",
-             "count", "n_sph", "h_max", "viscosity", "checkpoint_every",
+             "count", "n_sph", "h_max", "viscosity", "list_skin", "checkpoint_every",
              # layered bodies (SPEC §10), with the flags and defaults of `protoimpact body --layers`
              "target", "impactor", "surface_pressure", "surface_temperature", "t_rho")
 

@@ -23,6 +23,9 @@ import numpy as np
 NEW_ENGINE_PARAMETERS = ("far_ratio", "far_tolerance")
 #: The phase timers of either engine ("density" timed the EOS in 0.1.0, "eos" does now).
 PHASES = ("tree", "neighbours", "density", "eos", "hydro", "gravity", "integrate")
+#: What the neighbour lists did (engines with `list_skin`): searches with a skin, and the
+#: groups whose lists were searched anew or filtered from the superset, summed over evaluations.
+LIST_COUNTS = ("skin_searches", "groups_searched", "groups_filtered")
 T_P = 2.0 * math.pi  # the Keplerian period at the target's surface, internal units (SPEC §1)
 
 
@@ -70,6 +73,7 @@ def run(ic: dict[str, Any], t_end_tp: float, progress=None) -> dict[str, Any]:
     p, lz = _momenta(sim)
     timers = sim.timers()
     phases = {k: timers[k] for k in PHASES if k in timers}
+    lists = {k: int(timers[k]) for k in LIST_COUNTS if k in timers}
     return {
         "engine_version": getattr(engine._core, "__version__", "?"),
         "N": int(len(ic["masses"])),
@@ -82,6 +86,7 @@ def run(ic: dict[str, Any], t_end_tp: float, progress=None) -> dict[str, Any]:
         "gravity_steps": int(getattr(sim, "far_steps", sim.steps)),
         "ms_per_step": 1e3 * wall / max(sim.steps, 1),
         "phases": phases,
+        "lists": lists,
         "momentum_drift": float(np.linalg.norm(p - p0)) / scale,
         "momentum_drift_max": drift_max,
         "angular_momentum_drift": (lz - lz0) / abs(lz0),

@@ -49,7 +49,7 @@ MAX_SEPARATION = 10_000.0
 
 #: Keys that 0.2.0 configurations do not have: in a run's digest and a sweep's they count only where
 #: they differ from their default, so that 0.2.0's runs and sweeps keep theirs.
-ADDED_SINCE_0_2 = ("viscosity",)
+ADDED_SINCE_0_2 = ("viscosity", "list_skin")
 #: the layered bodies' keys (SPEC §10): a polytrope run (their defaults) keeps its digest
 LAYERED_KEYS = ("target", "impactor", "surface_pressure", "surface_temperature", "t_rho")
 #: Keys that earlier configurations do not have (0.1.0: the far field's, and those since 0.2.0): they
@@ -192,6 +192,7 @@ RUN_KEYS: tuple[Key, ...] = (
     engine_key("far_tolerance"),
     engine_key("courant"),
     engine_key("accel"),
+    engine_key("list_skin"),
     # relaxation of the bodies [dynamical times of each body]
     Key("relax_time", float, 10.0, "t_dyn", "damped relaxation of each body", POSITIVE),
     Key("damping_time", float, 0.5, "t_dyn", "velocity damping time τ of the relaxation", POSITIVE),

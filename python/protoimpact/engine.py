@@ -217,6 +217,10 @@ class Simulation:
         if "material" in st:
             st["material"] = _integers("material", st["material"], n, np.uint32)
         st["order"] = _integers("order", st["order"], n, np.uint32)
+        if "list_positions" in st:  # lists that last (``list_skin``): their search's positions and h
+            st["list_positions"] = _vec3("list_positions", st["list_positions"])
+            st["list_h"] = _vec1("list_h", st["list_h"], n)
+            st["list_step"] = _count("list_step", st["list_step"], 0)
         for key, kind in STATE_SCALARS.items():
             st[key] = float(st[key]) if kind is float else _count(key, st[key], 0)
         self._sim = _core.Simulation.restore(st, gamma=self.gamma, k=self.K, materials=self.materials,
@@ -225,7 +229,8 @@ class Simulation:
 
     def checkpoint(self) -> dict[str, Any]:
         """The complete state (positions, velocities, h, the last accelerations — hydro, near
-        and far gravity —, n_SPH, the tree order, time and both step sizes)."""
+        and far gravity —, n_SPH, the tree order, time and both step sizes; with lists that last,
+        the positions and h of their last search)."""
         return self._sim.checkpoint()
 
     def advance_to(self, t_end: float, callback: Callable[["Simulation"], Any] | None = None,

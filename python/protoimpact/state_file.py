@@ -10,23 +10,29 @@ import numpy as np
 
 from .files import checked_dataset
 
-__all__ = ["STATE_ARRAYS", "THERMAL_ARRAYS", "STATE_SCALARS", "write_state", "read_state", "state_problem"]
+__all__ = ["STATE_ARRAYS", "THERMAL_ARRAYS", "STATE_SCALARS", "LIST_ARRAYS", "LIST_SCALARS", "write_state", "read_state",
+           "state_problem"]
 
 STATE_ARRAYS = ("positions", "velocities", "masses", "h", "tags", "acc_hydro", "acc_near", "acc_far", "n_sph", "order")
 #: the energy equation's state (SPEC §10): written always, absent from the states of 0.2.0 (whose runs
 #: are barotropic: u and du/dt 0, one material), which restore as such
 THERMAL_ARRAYS = ("u", "material", "du_dt")
 STATE_SCALARS = {"time": float, "dt": float, "dt_far": float, "steps": int, "far_steps": int}
+#: lists that last (engine parameter ``list_skin``): the positions and h their superset was searched at
+#: and the step count then, from which a restored run rebuilds the same lists; absent where the lists
+#: are searched every step
+LIST_ARRAYS = ("list_positions", "list_h")
+LIST_SCALARS = {"list_step": int}
 
 
 def write_state(group, state: dict[str, Any]) -> None:
     """Writes :meth:`Simulation.checkpoint` output into an (empty) h5py group."""
     for key in STATE_ARRAYS:
         checked_dataset(group, key, state[key])
-    for key in THERMAL_ARRAYS:
+    for key in (*THERMAL_ARRAYS, *LIST_ARRAYS):
         if key in state:
             checked_dataset(group, key, state[key])
-    for key in STATE_SCALARS:
+    for key in (*STATE_SCALARS, *(k for k in LIST_SCALARS if k in state)):
         group.attrs[key] = state[key]
 
 
@@ -51,12 +57,15 @@ def read_state(group) -> dict[str, Any]:
     state = {key: group[key][()] for key in STATE_ARRAYS}
     state.update({key: group[key][()] for key in THERMAL_ARRAYS if key in group})
     state.update({key: kind(group.attrs[key]) for key, kind in STATE_SCALARS.items()})
+    if all(key in group for key in LIST_ARRAYS) and all(key in group.attrs for key in LIST_SCALARS):
+        state.update({key: group[key][()] for key in LIST_ARRAYS})
+        state.update({key: kind(group.attrs[key]) for key, kind in LIST_SCALARS.items()})
     return state
 
 
 def state_problem(state: dict[str, Any], n: int) -> str | None:
     """What is wrong with a read state for ``n`` particles, or None."""
-    for key in (*STATE_ARRAYS, *(k for k in THERMAL_ARRAYS if k in state)):
+    for key in (*STATE_ARRAYS, *(k for k in (*THERMAL_ARRAYS, *LIST_ARRAYS) if k in state)):
         arr = np.asarray(state[key])
         if len(arr) != n or (arr.dtype.kind == "f" and not np.all(np.isfinite(arr))):
             return f"state/{key} has {len(arr)} rows or non-finite values (expected {n} finite rows)"

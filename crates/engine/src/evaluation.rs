@@ -14,6 +14,7 @@ use crate::contact;
 use crate::eos::Materials;
 use crate::error::{EngineError, Result};
 use crate::gravity::{self, GravityStats, Part, Softening};
+use crate::lasting::LastingLists;
 use crate::neighbours::{self, NeighbourLists};
 use crate::params::{GravityMethod, Params};
 use crate::particles::{permute_vec, Fields, Particles, PermuteScratch, Vec3};
@@ -63,6 +64,8 @@ pub(crate) struct Workspace {
     permute: PermuteScratch,
     pub(crate) tree: Tree,
     pub(crate) lists: NeighbourLists,
+    /// the superset the lists are filtered from while they last (`lasting`)
+    pub(crate) lasting: LastingLists,
     /// the particles' rows of the force pass (`sph::Row`)
     rows: Vec<Row>,
     forces: ForceScratch,
@@ -110,11 +113,22 @@ pub(crate) fn sort_and_build(p: &mut Particles, carry: &mut [&mut Vec<Vec3>], ca
     ws.tree.rebuild(p, &ws.morton.keys, params.tree.leaf_size, params.tree.group_size);
 }
 
+/// How an evaluation finds its neighbour lists.
+#[derive(Clone, Copy, PartialEq)]
+pub(crate) enum Lists {
+    /// A search of the tree in `ws`.
+    Search,
+    /// From the superset of `ws.lasting` (`lasting`: searched on the tree in `ws` after a sort,
+    /// or filtered from on the refitted tree).
+    Lasting,
+}
+
 /// Neighbours with the density, EOS, and the hydro forces with the near field of gravity —
 /// and with a material that has one, the energy equation's du/dt (SPEC §10) — on the tree in
 /// `ws`.  `vel_visc`: the velocities the viscosity sees; `u_eos`: the internal energies the EOS
 /// sees (both predicted to the evaluation's time in a step).
-pub(crate) fn hydro_pass(p: &Particles, vel_visc: &[Vec3], u_eos: &[f64], params: &Params, materials: &Materials, f: &mut Fields, ws: &mut Workspace, timers: &mut Timers) -> Result<()> {
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn hydro_pass(p: &Particles, vel_visc: &[Vec3], u_eos: &[f64], params: &Params, materials: &Materials, f: &mut Fields, ws: &mut Workspace, how: Lists, timers: &mut Timers) -> Result<()> {
     let sp = &params.sph;
     if !sp.hydro {
         ws.lists.clear();
@@ -124,7 +138,11 @@ pub(crate) fn hydro_pass(p: &Particles, vel_visc: &[Vec3], u_eos: &[f64], params
     }
     timed(&mut timers.neighbours, || {
         let budget = neighbours::list_budget(p.len(), sp.n_sph);
-        neighbours::build(&ws.tree, p, sp.count.radius_factor(), budget, &mut ws.lists, &mut f.rho, &mut f.n_sph, &mut f.n_2h)
+        let cf = sp.count.radius_factor();
+        match how {
+            Lists::Search => neighbours::build(&ws.tree, p, cf, budget, &mut ws.lists, &mut f.rho, &mut f.n_sph, &mut f.n_2h),
+            Lists::Lasting => ws.lasting.build(&ws.tree, p, cf, budget, &mut ws.lists, &mut f.rho, &mut f.n_sph, &mut f.n_2h),
+        }
     })?;
     timed(&mut timers.eos, || sph::equation_of_state(materials, &f.rho, u_eos, &p.material, &mut f.pressure, &mut f.sound));
     let energy = !materials.all_barotropic();
@@ -177,7 +195,7 @@ pub fn evaluate(p: &mut Particles, params: &Params, materials: &Materials, f: &m
     }
     let mut ws = Workspace::default();
     timed(&mut timers.tree, || sort_and_build(p, &mut [], &mut [], params, &mut ws));
-    hydro_pass(p, &p.vel, &p.u, params, materials, f, &mut ws, timers)?;
+    hydro_pass(p, &p.vel, &p.u, params, materials, f, &mut ws, Lists::Search, timers)?;
     if params.gravity.enabled {
         Ok(gravity_pass(p, &ws.tree, params, &mut f.acc_far, &mut f.potential, timers))
     } else {

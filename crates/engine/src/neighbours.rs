@@ -44,7 +44,7 @@ pub fn reach<T: Real>(h_j: T, h_k: T, count_factor: T) -> T {
 /// The reach of a search from particles with smoothing length up to `h_j` towards
 /// particles with `h_k`: the listing reach, and at least 2h_j, the sphere `n_2h` counts.
 #[inline(always)]
-fn search_reach<T: Real>(h_j: T, h_k: T, count_factor: T) -> T {
+pub(crate) fn search_reach<T: Real>(h_j: T, h_k: T, count_factor: T) -> T {
     reach(h_j, h_k, count_factor).max(T::splat(2.0) * h_j)
 }
 
@@ -204,6 +204,16 @@ impl Candidates {
         self.m.extend_from_slice(&p.mass[range.clone()]);
         self.idx.extend(range.map(|k| k as u32));
     }
+    /// Appends particles `idx` (a neighbour list).
+    fn extend_indexed(&mut self, p: &Particles, idx: &[u32]) {
+        // (one array at a time: measured faster than one pass over the particles)
+        self.x.extend(idx.iter().map(|&k| p.pos[k as usize][0]));
+        self.y.extend(idx.iter().map(|&k| p.pos[k as usize][1]));
+        self.z.extend(idx.iter().map(|&k| p.pos[k as usize][2]));
+        self.h.extend(idx.iter().map(|&k| p.h[k as usize]));
+        self.m.extend(idx.iter().map(|&k| p.mass[k as usize]));
+        self.idx.extend_from_slice(idx);
+    }
     fn pad(&mut self) {
         let n = self.x.len().next_multiple_of(LANES);
         self.x.resize(n, f64::INFINITY);
@@ -271,13 +281,13 @@ thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
-/// Every leaf within reach of the box of `gn` (the group).
-fn gather_group_leaves(tree: &Tree, gn: &Node, count_factor: f64, out: &mut Leaves) {
+/// Every leaf within reach of the box of `gn` (the group), the reach widened by `skin` h.
+fn gather_group_leaves(tree: &Tree, gn: &Node, count_factor: f64, skin: f64, out: &mut Leaves) {
     out.clear();
     let mut i = 0;
     while i < tree.nodes.len() {
         let n = &tree.nodes[i];
-        let r = search_reach(gn.h_max, n.h_max, count_factor);
+        let r = search_reach(gn.h_max, n.h_max, count_factor) + skin * gn.h_max;
         if box_box_dist2(&gn.bmin, &gn.bmax, &n.bmin, &n.bmax) >= r * r {
             i = n.next as usize;
         } else if n.leaf {
@@ -300,15 +310,16 @@ fn gap<V: Lanes>(lo: Vec3, hi: Vec3, leaves: &Leaves, a: usize, b: usize) -> V {
 
 dispatch! {
     /// The particles of the group's leaves within reach of the box [lo, hi] holding particles of
-    /// smoothing length up to `h_max` (a subgroup, or one particle).
-    fn candidates_in_reach(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Particles, count_factor: f64, out: &mut Candidates) -> () = candidates_lanes;
+    /// smoothing length up to `h_max` (a subgroup, or one particle), the reach widened by
+    /// `skin` h_max.
+    fn candidates_in_reach(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Particles, count_factor: f64, skin: f64, out: &mut Candidates) -> () = candidates_lanes;
 }
 
 #[inline(always)]
-fn candidates_lanes<V: Lanes>(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Particles, count_factor: f64, out: &mut Candidates) {
+fn candidates_lanes<V: Lanes>(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p: &Particles, count_factor: f64, skin: f64, out: &mut Candidates) {
     let c = V::splat;
     let load = V::load;
-    let (h_s, cf) = (c(h_max), c(count_factor));
+    let (h_s, cf, widen) = (c(h_max), c(count_factor), c(skin * h_max));
     out.clear();
     let mut run = 0..0;
     for b in (0..leaves.h.len()).step_by(LANES) {
@@ -316,7 +327,7 @@ fn candidates_lanes<V: Lanes>(lo: Vec3, hi: Vec3, h_max: f64, leaves: &Leaves, p
         // box–box distance per axis
         // (no closure here: `simd::Isa` notes)
         let (dx, dy, dz) = (gap::<V>(lo, hi, leaves, 0, b), gap::<V>(lo, hi, leaves, 1, b), gap::<V>(lo, hi, leaves, 2, b));
-        let reach = search_reach(h_s, load(&leaves.h[r.clone()]), cf);
+        let reach = search_reach(h_s, load(&leaves.h[r.clone()]), cf) + widen;
         let mut bits = (dx * dx + dy * dy + dz * dz).lt_bits(reach * reach);
         while bits != 0 {
             let l = b + bits.trailing_zeros() as usize;
@@ -375,16 +386,18 @@ dispatch! {
     /// (and the padding) to `lists`,
     /// and returns ρ_j = Σ_k m_k W(r_jk, h_jk) over all k including j itself (eq. 4 with h_jk of
     /// eq. A.6), n_SPH (particles within c·h_j, eq. 5) and the number within 2h_j, both
-    /// without j.
-    fn search_particle(j: usize, local: usize, p: &Particles, cand: &Candidates, count_factor: f64, lists: &mut ListWriter) -> Found = search_particle_lanes;
+    /// without j.  With a `skin` > 0 the list holds every particle within the search's
+    /// reach (`search_reach`) and `skin` h_j more: a superset for `lasting`.
+    fn search_particle(j: usize, local: usize, p: &Particles, cand: &Candidates, count_factor: f64, skin: f64, lists: &mut ListWriter) -> Found = search_particle_lanes;
 }
 
 #[inline(always)]
-fn search_particle_lanes<V: Lanes>(j: usize, local: usize, p: &Particles, cand: &Candidates, count_factor: f64, lists: &mut ListWriter) -> Found {
+fn search_particle_lanes<V: Lanes>(j: usize, local: usize, p: &Particles, cand: &Candidates, count_factor: f64, skin: f64, lists: &mut ListWriter) -> Found {
     let c = V::splat;
     let load = V::load;
     let (xj, hj) = (p.pos[j], p.h[j]);
     let (x0, y0, z0, h0) = (c(xj[0]), c(xj[1]), c(xj[2]), c(hj));
+    let (widened, widen) = (skin > 0.0, c(skin * hj));
     let (cf, count_r2, two_h2) = (c(count_factor), c((count_factor * hj) * (count_factor * hj)), c(4.0 * hj * hj));
     let mut rho = V::zero();
     let (mut n_count, mut n_two) = (0u32, 0u32);
@@ -396,7 +409,7 @@ fn search_particle_lanes<V: Lanes>(j: usize, local: usize, p: &Particles, cand: 
         let dz = z0 - load(&cand.z[r.clone()]);
         let hk = load(&cand.h[r.clone()]);
         let r2 = dx * dx + dy * dy + dz * dz;
-        let rr = reach(h0, hk, cf);
+        let rr = if widened { search_reach(h0, hk, cf) + widen } else { reach(h0, hk, cf) };
         let listed = r2.lt_bits(rr * rr);
         let within_2h = r2.lt_bits(two_h2);
         if listed | within_2h == 0 {
@@ -434,9 +447,109 @@ fn search_particle_lanes<V: Lanes>(j: usize, local: usize, p: &Particles, cand: 
     Found { rho: kernel::density_from_sum(rho.reduce_add()), n_sph: n_count.saturating_sub(1), n_2h: n_two.saturating_sub(1) }
 }
 
+/// How one group's lists are made.
+#[derive(Clone, Copy)]
+pub enum Plan<'a> {
+    /// Searched on the tree, the lists widened by this skin (in units of each particle's h;
+    /// 0: exactly the neighbours).
+    Search(f64),
+    /// Filtered from the group's lists of an earlier search with a skin (`lasting`), which
+    /// must still hold every particle in reach.
+    Filter(GroupLists<'a>),
+}
+
+/// What one group's pass found: the particles it listed and its longest list (particle
+/// index, length).
+struct GroupFound {
+    listed: usize,
+    longest: (usize, usize),
+}
+
+/// One group's lists by a search of `tree` with `skin`, its density pass into `rho_g`,
+/// `ns_g`, `n2_g`; stops early once the lists would pass `budget` (with `stored_before`
+/// entries already stored).
+#[allow(clippy::too_many_arguments)]
+fn search_group(tree: &Tree, g: usize, p: &Particles, count_factor: f64, skin: f64, out: &mut ListWriter, rho_g: &mut [f64], ns_g: &mut [u32], n2_g: &mut [u32], budget: usize, stored_before: usize) -> GroupFound {
+    let gn = &tree.nodes[g];
+    let mut found = GroupFound { listed: 0, longest: (gn.start as usize, 0) };
+    SCRATCH.with(|s| {
+        let Scratch { leaves, sub: sub_cand, own: own_cand } = &mut *s.borrow_mut();
+        gather_group_leaves(tree, gn, count_factor, skin, leaves);
+        let end = gn.next as usize;
+        let mut i = g;
+        while i < end {
+            let sub = &tree.nodes[i];
+            if !sub.leaf && sub.count as usize > SUBGROUP {
+                i += 1;
+                continue;
+            }
+            // a particle whose h is far above the subgroup's smallest (debris that falls
+            // back among dense particles) would widen the subgroup's reach for all: it
+            // is searched on its own
+            let h_min = sub.range().map(|j| p.h[j]).fold(f64::INFINITY, f64::min);
+            let wide = WIDE * h_min;
+            let h_reg = sub.range().map(|j| p.h[j]).filter(|&h| h <= wide).fold(0.0, f64::max);
+            candidates_in_reach(sub.bmin, sub.bmax, h_reg, leaves, p, count_factor, skin, sub_cand);
+            for j in sub.range() {
+                let cand = if p.h[j] > wide {
+                    candidates_in_reach(p.pos[j], p.pos[j], p.h[j], leaves, p, count_factor, skin, own_cand);
+                    &*own_cand
+                } else {
+                    &*sub_cand
+                };
+                let local = j - gn.start as usize;
+                let f = search_particle(j, local, p, cand, count_factor, skin, out);
+                record(&mut found, j, local, f, out, rho_g, ns_g, n2_g);
+            }
+            // (stored_before may be stale: the exact test is the one after the group)
+            if stored_before + found.listed > budget {
+                break;
+            }
+            i = sub.next as usize;
+        }
+    });
+    found
+}
+
+/// One group's lists filtered from `superset` (`Plan::Filter`), its density pass into `rho_g`,
+/// `ns_g`, `n2_g`: each particle's search (`search_particle`, no skin) over its superset and
+/// itself as the candidates — what a search of the tree finds, provided the superset still
+/// holds every particle in reach, in the superset's order.
+fn filter_group(superset: &GroupLists, p: &Particles, count_factor: f64, out: &mut ListWriter, rho_g: &mut [f64], ns_g: &mut [u32], n2_g: &mut [u32]) -> GroupFound {
+    let mut found = GroupFound { listed: 0, longest: (superset.start, 0) };
+    SCRATCH.with(|s| {
+        let cand = &mut s.borrow_mut().own;
+        for local in 0..superset.len() {
+            let j = superset.start + local;
+            cand.clear();
+            cand.extend_from(p, j..j + 1);
+            cand.extend_indexed(p, superset.of(local));
+            cand.pad();
+            let f = search_particle(j, local, p, cand, count_factor, 0.0, out);
+            record(&mut found, j, local, f, out, rho_g, ns_g, n2_g);
+        }
+    });
+    found
+}
+
+/// Stores what particle j's pass found.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn record(found: &mut GroupFound, j: usize, local: usize, f: Found, out: &ListWriter, rho_g: &mut [f64], ns_g: &mut [u32], n2_g: &mut [u32]) {
+    rho_g[local] = f.rho;
+    ns_g[local] = f.n_sph;
+    n2_g[local] = f.n_2h;
+    let len = out.lens[local] as usize;
+    found.listed += len;
+    if len > found.longest.1 {
+        found.longest = (j, len);
+    }
+}
+
 /// Builds the lists of every group of `tree` into `lists` (reusing its buffers) and
 /// computes the density pass into `rho`, `n_sph`, `n_2h` (tree order).  Stops with an
 /// error when the lists would exceed `budget` entries (see `list_budget`).
+#[allow(clippy::too_many_arguments)]
 pub fn build(
     tree: &Tree,
     p: &Particles,
@@ -446,6 +559,22 @@ pub fn build(
     rho: &mut [f64],
     n_sph: &mut [u32],
     n_2h: &mut [u32],
+) -> Result<()> {
+    build_groups(tree, p, count_factor, budget, lists, rho, n_sph, n_2h, |_| Plan::Search(0.0))
+}
+
+/// `build`, each group's lists made as `plan` says (the group's index in `tree.groups`).
+#[allow(clippy::too_many_arguments)]
+pub fn build_groups<'a>(
+    tree: &Tree,
+    p: &Particles,
+    count_factor: f64,
+    budget: usize,
+    lists: &mut NeighbourLists,
+    rho: &mut [f64],
+    n_sph: &mut [u32],
+    n_2h: &mut [u32],
+    plan: impl Fn(usize) -> Plan<'a> + Sync,
 ) -> Result<()> {
     let lengths = || tree.groups.iter().map(|&g| tree.nodes[g as usize].count as usize);
     let n = p.len();
@@ -471,7 +600,8 @@ pub fn build(
         .zip(split_by_lengths(rho, lengths()).into_par_iter())
         .zip(split_by_lengths(n_sph, lengths()).into_par_iter())
         .zip(split_by_lengths(n_2h, lengths()).into_par_iter())
-        .map(|((((((span, &g), offsets_g), lens_g), rho_g), ns_g), n2_g)| {
+        .enumerate()
+        .map(|(gi, ((((((span, &g), offsets_g), lens_g), rho_g), ns_g), n2_g))| {
             let gn = &tree.nodes[g as usize];
             let store = rayon::current_thread_index().unwrap_or(0) % stores.len();
             let mut indices = stores[store].lock().unwrap_or_else(|e| e.into_inner());
@@ -480,56 +610,14 @@ pub fn build(
                 return (0, 0); // (the lists are cleared on the error below)
             }
             let mut out = ListWriter { indices: &mut *indices, base: span.base, offsets: offsets_g, lens: lens_g };
-            let mut longest = (gn.start as usize, 0);
-            let stored_before = stored.load(Ordering::Relaxed);
-            let mut listed = 0usize;
-            SCRATCH.with(|s| {
-                let Scratch { leaves, sub: sub_cand, own: own_cand } = &mut *s.borrow_mut();
-                gather_group_leaves(tree, gn, count_factor, leaves);
-                let end = gn.next as usize;
-                let mut i = g as usize;
-                while i < end {
-                    let sub = &tree.nodes[i];
-                    if !sub.leaf && sub.count as usize > SUBGROUP {
-                        i += 1;
-                        continue;
-                    }
-                    // a particle whose h is far above the subgroup's smallest (debris that falls
-                    // back among dense particles) would widen the subgroup's reach for all: it
-                    // is searched on its own
-                    let h_min = sub.range().map(|j| p.h[j]).fold(f64::INFINITY, f64::min);
-                    let wide = WIDE * h_min;
-                    let h_reg = sub.range().map(|j| p.h[j]).filter(|&h| h <= wide).fold(0.0, f64::max);
-                    candidates_in_reach(sub.bmin, sub.bmax, h_reg, leaves, p, count_factor, sub_cand);
-                    for j in sub.range() {
-                        let cand = if p.h[j] > wide {
-                            candidates_in_reach(p.pos[j], p.pos[j], p.h[j], leaves, p, count_factor, own_cand);
-                            &*own_cand
-                        } else {
-                            &*sub_cand
-                        };
-                        let local = j - gn.start as usize;
-                        let found = search_particle(j, local, p, cand, count_factor, &mut out);
-                        rho_g[local] = found.rho;
-                        ns_g[local] = found.n_sph;
-                        n2_g[local] = found.n_2h;
-                        let len = out.lens[local] as usize;
-                        listed += len;
-                        if len > longest.1 {
-                            longest = (j, len);
-                        }
-                    }
-                    // (stored_before may be stale: the exact test is the one after the group)
-                    if stored_before + listed > budget {
-                        break;
-                    }
-                    i = sub.next as usize;
-                }
-            });
-            if stored.fetch_add(listed, Ordering::Relaxed) + listed > budget {
+            let found = match plan(gi) {
+                Plan::Search(skin) => search_group(tree, g as usize, p, count_factor, skin, &mut out, rho_g, ns_g, n2_g, budget, stored.load(Ordering::Relaxed)),
+                Plan::Filter(superset) => filter_group(&superset, p, count_factor, &mut out, rho_g, ns_g, n2_g),
+            };
+            if stored.fetch_add(found.listed, Ordering::Relaxed) + found.listed > budget {
                 over_budget.store(true, Ordering::Relaxed);
             }
-            longest
+            found.longest
         })
         .collect();
     lists.stores = stores.into_iter().map(|s| {

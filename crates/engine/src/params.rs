@@ -139,6 +139,9 @@ pub struct GravityParams {
 pub struct TreeParams {
     pub leaf_size: usize,
     pub group_size: usize,
+    /// The neighbour lists' skin, in units of each particle's h (`lasting`): lists that last
+    /// from one sort to the next; 0: the lists are searched anew every hydro step.
+    pub list_skin: f64,
 }
 
 /// Time-step criteria of the kick–drift–kick leapfrog (SPEC §4; paper silent; `stepping`).
@@ -348,6 +351,8 @@ pub const SCHEMA: &[Spec] = &[
     row!("leaf_size", Count, tree.leaf_size, 8, Range::closed(1.0, 1024.0), "particles", "largest number of particles in a tree leaf"),
     row!("group_size", Count, tree.group_size, 64, Range::closed(1.0, 4096.0), "particles",
          "largest number of particles in an interaction group (one walk per group; at least leaf_size)"),
+    row!("list_skin", Number, tree.list_skin, 0.0, Range::closed(0.0, 1.0), "h",
+         "skin of neighbour lists that last from one Morton sort to the next, in units of each particle's h (0: lists searched anew every hydro step)"),
     // time steps (SPEC §4: paper silent)
     row!("courant", Number, step.courant, 0.6, Range::after(0.0, 1.0), "1",
          "Courant factor C of dt ≤ C h/(c + 0.6(α c + β max μ)); 0.6 leaves the Table 2 census in place (docs/engine.md)"),
@@ -438,7 +443,7 @@ impl Params {
                 far_tolerance: nan,
                 softening: nan,
             },
-            tree: TreeParams { leaf_size: usize::MAX, group_size: usize::MAX },
+            tree: TreeParams { leaf_size: usize::MAX, group_size: usize::MAX, list_skin: nan },
             step: StepParams { courant: nan, accel_factor: nan, energy_factor: nan, dt_max: nan, dt_min: nan, damping_time: nan },
         }
     }

@@ -13,7 +13,9 @@ pub use state::Checkpoint;
 use crate::diagnostics::{self, Diagnostics};
 use crate::eos::Materials;
 use crate::error::{EngineError, Result};
-use crate::evaluation::{first_non_finite, gravity_pass, hydro_pass, sort_and_build, timed, Timers, Workspace};
+use crate::evaluation::{first_non_finite, gravity_pass, hydro_pass, sort_and_build, timed, Lists, Timers, Workspace};
+use crate::lasting::ListCounts;
+use crate::neighbours;
 use crate::gravity::GravityStats;
 use crate::params::Params;
 use crate::particles::{Fields, Particles, Vec3};
@@ -130,13 +132,29 @@ impl Simulation {
         let f = &mut self.fields;
         let ws = &mut self.work;
         let (mut v_pred, mut u_pred) = (std::mem::take(&mut ws.v_pred), std::mem::take(&mut ws.u_pred));
-        timed(&mut self.timers.tree, || sort_and_build(p, &mut [&mut v_pred, &mut f.acc_far], &mut [&mut u_pred], &self.params, ws));
+        // with lists that last (`lasting`) the order is kept and the tree refitted while their
+        // superset serves
+        let params = &self.params;
+        let lasting = params.tree.list_skin > 0.0 && params.sph.hydro;
+        let how = if lasting { Lists::Lasting } else { Lists::Search };
+        let (cf, skin, budget) = (params.sph.count.radius_factor(), params.tree.list_skin, neighbours::list_budget(p.len(), params.sph.n_sph));
+        let serves = lasting && {
+            let refitted = timed(&mut self.timers.tree, || ws.lasting.refit(&mut ws.tree, p, cf, skin, &params.tree, budget, self.steps))?;
+            refitted && timed(&mut self.timers.neighbours, || ws.lasting.keeps(&ws.tree, p, cf, skin))
+        };
+        if !serves {
+            timed(&mut self.timers.tree, || sort_and_build(p, &mut [&mut v_pred, &mut f.acc_far], &mut [&mut u_pred], params, ws));
+            if lasting {
+                let steps = self.steps;
+                timed(&mut self.timers.neighbours, || ws.lasting.search_superset(&ws.tree, p, cf, skin, budget, steps))?;
+            }
+        }
         let (vel, u): (&[Vec3], &[f64]) = match velocities {
             Velocities::Own => (&p.vel, &p.u),
             Velocities::Predicted if self.materials.all_barotropic() => (&v_pred, &p.u),
             Velocities::Predicted => (&v_pred, &u_pred),
         };
-        let result = hydro_pass(p, vel, u, &self.params, &self.materials, f, ws, &mut self.timers);
+        let result = hydro_pass(p, vel, u, &self.params, &self.materials, f, ws, how, &mut self.timers);
         (ws.v_pred, ws.u_pred) = (v_pred, u_pred);
         result?;
         if let Some(i) = first_non_finite(&f.acc_hydro).or_else(|| first_non_finite(&f.acc_near)) {
@@ -183,6 +201,17 @@ impl Simulation {
     /// Bytes the neighbour lists use, and bytes their buffers hold.
     pub fn list_bytes(&self) -> (usize, usize) {
         self.work.lists.bytes()
+    }
+
+    /// What the neighbour lists did since the start or the last `reset_timers` (`lasting`).
+    pub fn list_counts(&self) -> ListCounts {
+        self.work.lasting.counts
+    }
+
+    /// Starts the phase timers and the list counts again from zero.
+    pub fn reset_timers(&mut self) {
+        self.timers = Timers::default();
+        self.work.lasting.counts = ListCounts::default();
     }
 
     pub fn diagnostics(&self) -> Diagnostics {

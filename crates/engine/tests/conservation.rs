@@ -200,28 +200,38 @@ fn two_particles_follow_kepler() {
     assert!(worst < 1e-4, "orbit error {worst:.2e}");
 }
 
-/// Restoring a checkpoint continues bit for bit.
+/// Restoring a checkpoint continues bit for bit, with lists searched every hydro step and
+/// with lists that last through a gravity step (`lasting`: a restored run searches where the
+/// uninterrupted one did).
 #[test]
 fn restore_continues_bitwise() {
-    let parts = sample::two_spheres(2120, 32.0, 1.0, 6);
-    let eos = || Box::new(Polytrope::new(0.5, 4.0).unwrap());
-    let mut a = Simulation::new(parts, Params::default(), eos(), 0.0).unwrap();
-    for _ in 0..5 {
-        a.step(f64::INFINITY).unwrap();
-    }
-    let cp = a.checkpoint();
-    let mut b = Simulation::restore(cp, Params::default(), eos()).unwrap();
-    for _ in 0..5 {
-        a.step(f64::INFINITY).unwrap();
-        b.step(f64::INFINITY).unwrap();
-    }
-    let (ca, cb) = (a.checkpoint(), b.checkpoint());
-    assert_eq!(ca.time.to_bits(), cb.time.to_bits());
-    for i in 0..ca.particles.len() {
-        for d in 0..3 {
-            assert_eq!(ca.particles.pos[i][d].to_bits(), cb.particles.pos[i][d].to_bits());
-            assert_eq!(ca.particles.vel[i][d].to_bits(), cb.particles.vel[i][d].to_bits());
+    for list_skin in [0.0, 0.1] {
+        let mut params = Params::default();
+        params.tree.list_skin = list_skin;
+        let parts = sample::two_spheres(2120, 32.0, 1.0, 6);
+        let eos = || Box::new(Polytrope::new(0.5, 4.0).unwrap());
+        let mut a = Simulation::new(parts, params.clone(), eos(), 0.0).unwrap();
+        for _ in 0..5 {
+            a.step(f64::INFINITY).unwrap();
         }
-        assert_eq!(ca.particles.h[i].to_bits(), cb.particles.h[i].to_bits());
+        let cp = a.checkpoint();
+        let mut b = Simulation::restore(cp, params, eos()).unwrap();
+        for _ in 0..5 {
+            a.step(f64::INFINITY).unwrap();
+            b.step(f64::INFINITY).unwrap();
+        }
+        if list_skin > 0.0 {
+            let c = b.list_counts();
+            assert!(c.skin_searches > 0 && c.groups_filtered > 0, "the lists did not last: {c:?}");
+        }
+        let (ca, cb) = (a.checkpoint(), b.checkpoint());
+        assert_eq!(ca.time.to_bits(), cb.time.to_bits());
+        for i in 0..ca.particles.len() {
+            for d in 0..3 {
+                assert_eq!(ca.particles.pos[i][d].to_bits(), cb.particles.pos[i][d].to_bits(), "skin {list_skin}");
+                assert_eq!(ca.particles.vel[i][d].to_bits(), cb.particles.vel[i][d].to_bits(), "skin {list_skin}");
+            }
+            assert_eq!(ca.particles.h[i].to_bits(), cb.particles.h[i].to_bits());
+        }
     }
 }

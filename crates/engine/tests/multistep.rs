@@ -4,44 +4,7 @@
 
 mod common;
 
-use protoimpact_engine::sample;
 use protoimpact_engine::{NeighbourCount, Params, Polytrope, Simulation};
-
-/// An n = 1 polytrope of 2,000 particles (common.rs; unit mass and radius) and one of a tenth
-/// of its mass (200 particles of the same mass; n = 1 bodies of one K have one radius), calmed
-/// by a damped run while 8 apart, then set 2.6 apart (a gap of 0.6), the small one approaching
-/// at 1.2 (about the mutual escape speed, √(2·1.1/2) ≈ 1.05): the state both runs start from.
-fn encounter() -> protoimpact_engine::Checkpoint {
-    let target = common::n1_polytrope_lattice(2000, 4.0); // 4 within h: 32 within 2h
-    let mut impactor = common::n1_polytrope_lattice(200, 4.0);
-    let scale = 0.1 * impactor.len() as f64 / target.len() as f64; // equal particle masses
-    impactor.mass.iter_mut().for_each(|m| *m *= scale);
-    impactor.h.iter_mut().for_each(|h| *h /= scale.cbrt());
-    impactor.tag.iter_mut().for_each(|t| *t = 1);
-    impactor.pos.iter_mut().for_each(|x| x[0] += 8.0);
-    let parts = sample::concat(&[target, impactor]);
-    let mut params = Params::default();
-    params.sph.count = NeighbourCount::Within2H;
-    params.step.damping_time = 0.2;
-    let eos = Polytrope::new(common::N1_K, 2.0).unwrap();
-    let mut sim = Simulation::new(parts, params, Box::new(eos), 0.0).unwrap();
-    sim.advance_to(8.0, |_| true).unwrap();
-    let mut state = sim.checkpoint();
-    let (m_t, m_all): (f64, f64) = (
-        (0..state.particles.len()).filter(|&i| state.particles.tag[i] == 0).map(|i| state.particles.mass[i]).sum(),
-        state.particles.mass.iter().sum(),
-    );
-    // centre of mass at rest: the target moves at −1.2 m_i/M, the impactor at +1.2 m_t/M … towards −x
-    for i in 0..state.particles.len() {
-        let (shift, v) = if state.particles.tag[i] == 0 { (0.0, 1.2 * (m_all - m_t) / m_all) } else { (-5.4, -1.2 * m_t / m_all) };
-        state.particles.pos[i][0] += shift;
-        state.particles.vel[i] = [v, 0.0, 0.0];
-    }
-    // a new start: the first gravity step is one hydro step (as in Simulation::new), not the
-    // long one the damped run had planned for its quiet bodies
-    state.dt_far = state.dt;
-    state
-}
 
 fn run(state: &protoimpact_engine::Checkpoint, far_ratio: usize, courant: f64, t_end: f64, mut watch: impl FnMut(&Simulation)) -> Simulation {
     let mut params = Params::default();
@@ -63,7 +26,7 @@ fn run(state: &protoimpact_engine::Checkpoint, far_ratio: usize, courant: f64, t
 /// below 5 % of the mean smoothing length, energy within 1e-4 of |E| of the exact run's.
 #[test]
 fn far_field_steps_follow_the_exact_evaluation() {
-    let start = encounter();
+    let start = common::encounter();
     let t_end = start.time + 1.2;
     // 0.1.0's Courant factor: hydro steps short enough that a gravity step holds several (3.6
     // here; at the default 0.6 the far field's own bound allows 2), the harder case for the impulse

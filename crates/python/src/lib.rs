@@ -273,6 +273,15 @@ impl Simulation {
             dt_far: get("dt_far")?.extract()?,
             steps: get("steps")?.extract()?,
             far_steps: get("far_steps")?.extract()?,
+            // lists that last (engine `lasting`): absent where the lists were searched every step
+            lists: match (state.get_item("list_positions")?, state.get_item("list_h")?) {
+                (Some(pos), Some(h)) => Some(engine::lasting::ListReference {
+                    pos: vec3s("list_positions", &pos.extract()?)?,
+                    h: vec1(&h.extract()?),
+                    step: get("list_step")?.extract()?,
+                }),
+                _ => None,
+            },
         };
         let params = parse_params(params)?;
         let inner = py.detach(|| engine::Simulation::restore(cp, params, table)).map_err(to_py)?;
@@ -301,6 +310,11 @@ impl Simulation {
         d.set_item("dt_far", c.dt_far)?;
         d.set_item("steps", c.steps)?;
         d.set_item("far_steps", c.far_steps)?;
+        if let Some(r) = c.lists {
+            d.set_item("list_positions", array3(py, &r.pos))?;
+            d.set_item("list_h", PyArray1::from_vec(py, r.h))?;
+            d.set_item("list_step", r.step)?;
+        }
         Ok(d)
     }
 
@@ -441,6 +455,10 @@ impl Simulation {
         out.set_item("integrate", t.integrate)?;
         out.set_item("evaluations", t.evaluations)?;
         out.set_item("gravity_evaluations", t.gravity_evaluations)?;
+        let lists = self.inner.list_counts();
+        out.set_item("skin_searches", lists.skin_searches)?;
+        out.set_item("groups_searched", lists.groups_searched)?;
+        out.set_item("groups_filtered", lists.groups_filtered)?;
         let g = &self.inner.gravity_stats;
         out.set_item("gravity_cells_per_particle", g.cells_per_particle)?;
         out.set_item("gravity_particles_per_particle", g.particles_per_particle)?;
@@ -449,7 +467,7 @@ impl Simulation {
     }
 
     fn reset_timers(&mut self) {
-        self.inner.timers = engine::Timers::default();
+        self.inner.reset_timers();
     }
 
     /// Replaces every particle's specific internal energy u (caller order, internal units, finite

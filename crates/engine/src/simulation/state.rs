@@ -3,13 +3,15 @@
 //! The state is: every particle's arrays (`Particles::arrays_mut`); the fields of the last
 //! evaluation that the next step reads before it evaluates again — the accelerations of the
 //! first half kick and the n_SPH of eq. 5's h update (`Checkpoint::carried_mut`); the time,
-//! the two step sizes and the step counts.  Nothing else: ρ, P, c and μ are recomputed by the
-//! next evaluation.  Both lists are followed by `checkpoint` and `restore` alike, so a
+//! the two step sizes and the step counts; and with lists that last (`lasting`), the positions
+//! and h their superset was searched at, from which the restored run rebuilds the same tree and
+//! superset.  Nothing else: ρ, P, c and μ are recomputed by the next evaluation.  Both lists are followed by `checkpoint` and `restore` alike, so a
 //! per-particle field added to one (SPEC §10: u in `Particles`, du/dt beside the
 //! accelerations) is saved and restored without more code here.
 
 use super::{check_enough_neighbours, check_materials, Simulation};
 use crate::eos::Materials;
+use crate::lasting::ListReference;
 use crate::error::{EngineError, Result};
 use crate::particles::{check_finite3, ArrayMut, Fields, Particles, PermuteScratch, Vec3};
 use crate::params::Params;
@@ -31,6 +33,10 @@ pub struct Checkpoint {
     pub dt_far: f64,
     pub steps: u64,
     pub far_steps: u64,
+    /// With lists that last (`lasting`): the positions and h of their last search, in caller
+    /// order like the rest; None where there is none (lists searched every step, or a
+    /// checkpoint of an earlier version).
+    pub lists: Option<ListReference>,
 }
 
 impl Checkpoint {
@@ -52,6 +58,10 @@ impl Checkpoint {
         self.particles.permute_with(order, &mut scratch);
         for (_, array) in self.carried_mut() {
             array.permute(order, &mut scratch);
+        }
+        if let Some(r) = &mut self.lists {
+            ArrayMut::Vec3(&mut r.pos).permute(order, &mut scratch);
+            ArrayMut::F64(&mut r.h).permute(order, &mut scratch);
         }
     }
 }
@@ -87,6 +97,15 @@ impl Simulation {
                 _ => {}
             }
         }
+        if let Some(r) = &c.lists {
+            if r.pos.len() != n || r.h.len() != n {
+                return Err(EngineError::invalid(format!("checkpoint list reference has {} positions and {} h, positions has {n}", r.pos.len(), r.h.len())));
+            }
+            check_finite3("checkpoint list reference positions", &r.pos)?;
+            if let Some(i) = r.h.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(EngineError::invalid(format!("checkpoint list reference h[{i}] must be finite and > 0, got {}", r.h[i])));
+            }
+        }
         if let Some(i) = c.particles.u.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
             return Err(EngineError::invalid(format!("checkpoint internal energy [{i}] must be finite and >= 0, got {}", c.particles.u[i])));
         }
@@ -97,9 +116,11 @@ impl Simulation {
         let order = std::mem::take(&mut c.order);
         c.particles.id = (0..n as u32).collect();
         c.permute(&order);
-        let Checkpoint { particles, order: _, acc_hydro, acc_near, acc_far, n_sph, du_dt, time, dt, dt_far, steps, far_steps } = c;
+        let Checkpoint { particles, order: _, acc_hydro, acc_near, acc_far, n_sph, du_dt, time, dt, dt_far, steps, far_steps, lists } = c;
         let fields = Fields { acc_hydro, acc_near, acc_far, n_sph, du_dt, ..Fields::zeros(n) };
-        Ok(Simulation { dt, dt_far, steps, far_steps, ..Simulation::at_start(particles, fields, params, materials, time) })
+        let mut sim = Simulation { dt, dt_far, steps, far_steps, ..Simulation::at_start(particles, fields, params, materials, time) };
+        sim.work.lasting.restore(lists);
+        Ok(sim)
     }
 
     /// The state needed by `restore`, in caller order.  Derived fields (ρ, P, …) are
@@ -119,6 +140,7 @@ impl Simulation {
             dt_far: self.dt_far,
             steps: self.steps,
             far_steps: self.far_steps,
+            lists: self.work.lasting.reference().cloned(),
         };
         // the caller's i-th particle is the engine's to_caller[i]; its id becomes i
         let mut to_caller = vec![0u32; p.len()];

@@ -87,6 +87,13 @@ impl Tree {
         self.groups.clear();
         find_groups(&self.nodes, group_size, &mut self.groups);
     }
+
+    /// The same nodes over the particles' new positions and h (the order unchanged): every
+    /// box, h_max and moment recomputed, so that every walk stays exact (`lasting`: lists that
+    /// last between Morton sorts).  The boxes are looser than a new tree's would be.
+    pub fn refit(&mut self, p: &Particles) {
+        compute_moments(&mut self.nodes, p);
+    }
 }
 
 /// Depth of the Morton keys: 21 bits per axis.
