@@ -394,3 +394,20 @@ def test_parameter_defaults_are_what_a_simulation_takes():
     b.step(3)
     assert np.array_equal(a.positions, b.positions) and a.dt == b.dt
     assert engine.parameter("theta").default == 0.5 and not engine.parameter("theta").contains(1.0)
+
+
+def test_each_particles_time_step_is_its_courant_and_acceleration_limit():
+    """``time_step``: each particle's own limit of the hydro step, min of C h/(c + 0.6(α c + β μ_max))
+    (Monaghan 1992; the Balsara factor 1 here) and C_a √(h/|a|), recomputed from the fields;
+    the global step is their smallest."""
+    pos, vel, m, h = ball(600, seed=7)
+    vel = np.random.default_rng(8).normal(scale=0.2, size=pos.shape)
+    sim = engine.Simulation(pos, vel, m, h, gamma=4.0, K=K4)
+    p = {name: engine.parameter(name).default for name in ("courant", "accel", "alpha", "beta")}
+    c, mu = sim.sound_speed, sim.max_mu
+    a = np.linalg.norm(sim.acc_hydro + sim.acc_grav, axis=1)
+    courant = p["courant"] * sim.h / (c + 0.6 * (p["alpha"] * c + p["beta"] * mu))
+    by_accel = p["accel"] * np.sqrt(sim.h / a)
+    np.testing.assert_allclose(sim.time_step, np.minimum(courant, by_accel), rtol=1e-12)
+    assert np.any(courant < by_accel) and np.any(by_accel < courant)  # both limits act here
+    assert sim.dt == sim.time_step.min()

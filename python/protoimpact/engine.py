@@ -33,6 +33,8 @@ ARRAY_NAMES = (
     "positions", "velocities", "masses", "h", "tags", "density", "pressure",
     "sound_speed", "n_sph", "n_2h", "acc_hydro", "acc_near", "acc_far", "acc_grav", "potential", "max_mu",
     "viscosity_switch", "max_switch", "u", "du_dt", "material",
+    # each particle's own limit of the hydro step (what individual time steps would give it)
+    "time_step",
 )
 
 

@@ -173,7 +173,8 @@ def run_eos(config: RunConfig) -> dict[str, Any]:
     return {"materials": distinct_materials(*config.bodies())}
 
 
-def _new_simulation(config: RunConfig, ic: InitialConditions) -> Simulation:
+def new_simulation(config: RunConfig, ic: InitialConditions) -> Simulation:
+    """The run's engine simulation of its initial conditions (the run's EOS and engine parameters)."""
     thermal = {} if ic.material is None else {"material": ic.material, "u": ic.u}  # (SPEC §10)
     return Simulation(ic.positions, ic.velocities, ic.masses, ic.h, ic.origin, **run_eos(config), **thermal,
                       **config.engine_params())
@@ -472,7 +473,7 @@ def _start_locked(folder: RunFolder, config: RunConfig, quiet: bool, log) -> Run
         info["encounter"] = ic.encounter.summary()
         info["n_target"], info["n_impactor"] = config.particle_split()
         write_json_atomic(folder.info, info)
-        sim = _new_simulation(config, ic)
+        sim = new_simulation(config, ic)
     return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
 
 
@@ -531,7 +532,7 @@ def _resume_locked(folder: RunFolder, quiet: bool, log) -> RunFolder:
         with _failure_recorded(folder, info):
             ic = build_initial_conditions(config, progress=log)
             info.update(bodies=ic.bodies, encounter=ic.encounter.summary())
-            sim = _new_simulation(config, ic)
+            sim = new_simulation(config, ic)
         return _drive(folder, config, sim, info, next_snapshot=0, history=[], wall_before=0.0, quiet=quiet)
     ck = read_checkpoint(folder, config)
     if ck["threads"] != num_threads() and log:

@@ -423,6 +423,7 @@ impl Simulation {
             "u" => v1(&p.u),
             "du_dt" => v1(&f.du_dt),
             "material" => PyArray1::from_vec(py, p.to_caller_order(&p.material)).into_any(),
+            "time_step" => v1(&(0..p.len()).map(|i| self.inner.particle_dt(i)).collect::<Vec<_>>()),
             other => return Err(PyValueError::new_err(format!("unknown array '{other}'"))),
         })
     }

@@ -57,42 +57,41 @@ impl Simulation {
     /// steps → 0 (for an ideal gas c² = γ(γ−1)u, the same limit as u's).  Heating is bounded by the
     /// Courant limit of the shock that heats.
     pub fn next_dt(&self) -> Result<f64> {
-        let p = &self.particles;
-        let f = &self.fields;
-        let sp = &self.params.sph;
         let st = &self.params.step;
-        let energy = self.has_energy_equation();
-        let dt = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                let h = p.h[i];
-                let mut dt = f64::INFINITY;
-                if sp.hydro {
-                    let c = f.sound[i];
-                    // the viscous signal speed (Monaghan 1992); with the Balsara switch both terms carry f_jk
-                    let visc = if sp.viscosity.on() { COURANT_VISCOUS_FACTOR * (sp.alpha * c * f.max_switch[i] + sp.beta * f.max_mu[i]) } else { 0.0 };
-                    let speed = c + visc;
-                    if speed > 0.0 {
-                        dt = dt.min(st.courant * h / speed);
-                    }
-                }
-                let a = f.acceleration(i);
-                let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-                if amag > 0.0 {
-                    dt = dt.min(st.accel_factor * (h / amag).sqrt());
-                }
-                if energy && f.du_dt[i] < 0.0 {
-                    let scale = p.u[i].max(f.sound[i] * f.sound[i]);
-                    dt = dt.min(st.energy_factor * scale / -f.du_dt[i]);
-                }
-                dt
-            })
-            .reduce(|| f64::INFINITY, f64::min)
-            .min(st.dt_max);
+        let dt = (0..self.particles.len()).into_par_iter().map(|i| self.particle_dt(i)).reduce(|| f64::INFINITY, f64::min).min(st.dt_max);
         if !(dt >= st.dt_min) || !dt.is_finite() {
             return Err(EngineError::Breakdown(format!("time step collapsed to {dt} at t = {} (dt_min = {})", self.time, st.dt_min)));
         }
         Ok(dt)
+    }
+
+    /// Particle i's own limit of the hydro step (`next_dt`, before dt_max): the step it could
+    /// take alone — what individual time steps would give it.
+    pub fn particle_dt(&self, i: usize) -> f64 {
+        let (p, f) = (&self.particles, &self.fields);
+        let sp = &self.params.sph;
+        let st = &self.params.step;
+        let h = p.h[i];
+        let mut dt = f64::INFINITY;
+        if sp.hydro {
+            let c = f.sound[i];
+            // the viscous signal speed (Monaghan 1992); with the Balsara switch both terms carry f_jk
+            let visc = if sp.viscosity.on() { COURANT_VISCOUS_FACTOR * (sp.alpha * c * f.max_switch[i] + sp.beta * f.max_mu[i]) } else { 0.0 };
+            let speed = c + visc;
+            if speed > 0.0 {
+                dt = dt.min(st.courant * h / speed);
+            }
+        }
+        let a = f.acceleration(i);
+        let amag = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        if amag > 0.0 {
+            dt = dt.min(st.accel_factor * (h / amag).sqrt());
+        }
+        if self.has_energy_equation() && f.du_dt[i] < 0.0 {
+            let scale = p.u[i].max(f.sound[i] * f.sound[i]);
+            dt = dt.min(st.energy_factor * scale / -f.du_dt[i]);
+        }
+        dt
     }
 
     /// The next gravity step after one of length `taken` that was planned as `planned`
