@@ -411,3 +411,14 @@ def test_each_particles_time_step_is_its_courant_and_acceleration_limit():
     np.testing.assert_allclose(sim.time_step, np.minimum(courant, by_accel), rtol=1e-12)
     assert np.any(courant < by_accel) and np.any(by_accel < courant)  # both limits act here
     assert sim.dt == sim.time_step.min()
+
+
+def test_step_bins_count_power_of_two_bins_and_their_work():
+    """Steps 1, 1.5, 2, 5 and 1,000 times the shortest: bins 0, 0, 1, 2 and the deepest (8), work
+    (1 + 1 + 1/2 + 1/4 + 1/256)/5."""
+    from protoimpact.collision_bench import DEEPEST_BIN, step_bins
+
+    b = step_bins(np.array([2.0, 3.0, 4.0, 10.0, 2000.0]))
+    assert DEEPEST_BIN == 8 and b["dt_min"] == 2.0
+    assert b["share"] == [0.4, 0.2, 0.2, 0, 0, 0, 0, 0, 0.2]
+    assert b["work"] == pytest.approx((2 + 0.5 + 0.25 + 1 / 256) / 5)

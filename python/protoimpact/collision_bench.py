@@ -92,3 +92,38 @@ def run(ic: dict[str, Any], t_end_tp: float, progress=None) -> dict[str, Any]:
         "angular_momentum_drift": (lz - lz0) / abs(lz0),
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
+
+
+#: the deepest bin of :func:`step_bins`: steps 2^K longer than the shortest (SWIFT and GADGET allow
+#: far more; the gravity step here already takes up to 16 hydro steps)
+DEEPEST_BIN = 8
+
+
+def step_bins(dt: np.ndarray) -> dict[str, Any]:
+    """What individual power-of-two time steps would give (docs/engine.md, "Individual time steps"):
+    each particle's bin k = ⌊log₂(dt_i / dt_min)⌋ (at most :data:`DEEPEST_BIN`) from its own step
+    limits ``dt`` (``Simulation.time_step``), the share of particles per bin, and the work of the hydro
+    passes, Σ 2^-k / N of today's — an upper bound of the gain (no neighbour limiter, no overheads)."""
+    dt = np.asarray(dt, dtype=float)
+    dt_min = float(dt.min())
+    k = np.minimum(np.floor(np.log2(dt / dt_min)), DEEPEST_BIN).astype(int)
+    share = np.bincount(k, minlength=DEEPEST_BIN + 1) / len(dt)
+    work = float(np.mean(2.0 ** -k))
+    return {"dt_min": dt_min, "share": [round(float(x), 4) for x in share], "work": work, "gain": 1.0 / work}
+
+
+def step_bins_over_run(config, times_tp, progress=None) -> list[dict[str, Any]]:
+    """:func:`step_bins` of the run ``config`` (a :class:`protoimpact.config.RunConfig`) at each of
+    ``times_tp`` [t_P], from its initial conditions."""
+    from protoimpact import units
+    from protoimpact.run import build_initial_conditions, new_simulation
+
+    sim = new_simulation(config, build_initial_conditions(config))
+    rows = []
+    for t in times_tp:
+        sim.advance_to(t * units.T_P)
+        rows.append({"t_tP": t, "steps": int(sim.steps), **step_bins(sim.time_step)})
+        if progress:
+            progress(rows[-1])
+    return rows
+
