@@ -9,7 +9,7 @@
 //! ```
 //!
 //! `kernel`: eqs. 3, 15; `eos`: eqs. 2, 14; `neighbours`: the lists with the density (eq. 4)
-//! and n_SPH (eq. 5); `lasting`: lists that last through a gravity step; `gravity`: eq. 6's second sum; `sph`: the pair function and force
+//! and n_SPH (eq. 5); `lasting`: lists that last from one sort to the next; `gravity`: eq. 6's second sum; `sph`: the pair function and force
 //! loop of eqs. 6, 9–13 and the h update of eq. 5; `balsara`: the viscosity's switch (SPEC
 //! §11); `contact`: eq. 17's sum; `evaluation`: the
 //! force pipeline, one timer per phase; `simulation`: the driver, with its time stepping

@@ -201,8 +201,8 @@ fn two_particles_follow_kepler() {
 }
 
 /// Restoring a checkpoint continues bit for bit, with lists searched every hydro step and
-/// with lists that last through a gravity step (`lasting`: a restored run searches where the
-/// uninterrupted one did).
+/// with lists that last from sort to sort (`lasting`: the checkpoint carries the superset's
+/// reference, and the restored run rebuilds the same tree and superset from it).
 #[test]
 fn restore_continues_bitwise() {
     for list_skin in [0.0, 0.1] {
