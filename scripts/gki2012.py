@@ -6,6 +6,8 @@ protoimpact.reproduction.gki2012).
     # bisection: the speeds between a bracket's ends, at its angle, as another sweep folder
     protoimpact sweep --mass-ratio 0.1 --angle 45 --v-imp 1.25 --particles 6600 --out S45
     python scripts/gki2012.py collect "polytrope γ = 4:S" "polytrope γ = 4:S45" "layered iron 0.3 + granite 0.7:L" ...
+    # new sweeps beside the committed runs (whose folders may be gone)
+    python scripts/gki2012.py collect --add "polytrope γ = 4:S2"
     python scripts/gki2012.py render
 
 `collect` writes docs/gki2012/runs.csv from the sweep folders' summaries (KIND:FOLDER, the kind of
@@ -43,10 +45,12 @@ def main(argv: list[str] | None = None) -> int:
     sub = ap.add_subparsers(dest="command", required=True)
     c = sub.add_parser("collect", help="docs/gki2012/runs.csv from sweep folders, then docs/gki2012.md")
     c.add_argument("sweeps", nargs="+", type=_sweep, help="KIND:FOLDER of each sweep (KIND, the bodies of the line, without a colon)")
+    c.add_argument("--add", action="store_true",
+                   help="keep the runs docs/gki2012/runs.csv holds and add these (a run already there is an error)")
     sub.add_parser("render", help="docs/gki2012.md from the committed files")
     args = ap.parse_args(argv)
     if args.command == "collect":
-        gki2012.collect(args.sweeps, OUT)
+        gki2012.collect(args.sweeps, OUT, add=args.add)
     DOCUMENT.write_text(render())
     print(DOCUMENT)
     return 0

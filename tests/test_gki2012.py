@@ -50,6 +50,23 @@ def test_a_run_given_twice_is_refused(tmp_path):
         collect([("polytrope", tmp_path / "a"), ("polytrope", tmp_path / "b")], tmp_path / "out")
 
 
+def test_collect_adds_to_the_runs_already_collected(tmp_path):
+    """--add: a later sweep beside the committed runs.csv, whose sweep folders are gone."""
+    _summary(tmp_path / "a", [(45.0, 1.5), (30.0, 1.0)])
+    _summary(tmp_path / "b", [(60.0, 2.0)], mass_ratio=0.2)
+    collect([("polytrope", tmp_path / "a")], tmp_path / "out")
+    before = (tmp_path / "out" / "runs.csv").read_text()
+    runs = read_runs(collect([("polytrope", tmp_path / "b")], tmp_path / "out", add=True))
+    assert [(r["mass_ratio"], r["angle"], r["v_imp"]) for r in runs] == [(0.1, 30.0, 1.0), (0.1, 45.0, 1.5), (0.2, 60.0, 2.0)]
+    # the rows collected before are kept as they were written
+    after = (tmp_path / "out" / "runs.csv").read_text()
+    assert all(line in after.splitlines() for line in before.splitlines())
+    with pytest.raises(ValueError, match="given twice"):
+        collect([("polytrope", tmp_path / "a")], tmp_path / "out", add=True)
+    # without --add the file is the sweeps' alone
+    assert len(read_runs(collect([("polytrope", tmp_path / "b")], tmp_path / "out"))) == 1
+
+
 def test_render_gives_both_definitions_and_gki2012s_value(tmp_path):
     _summary(tmp_path / "a", [(45.0, 1.0), (45.0, 1.25)], outcome="merging", m_m=0.9)
     _summary(tmp_path / "b", [(45.0, 1.5)], outcome="disruption escaping", m_m=0.6)

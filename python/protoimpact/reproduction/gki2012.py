@@ -38,10 +38,18 @@ def _point(x: float, w: float) -> tuple[float, float]:
     return round(theta, 6), round(impact_speed_ratio(w), 6)
 
 
-def collect(sweeps: list[tuple[str, Path]], out: Path) -> Path:
+def collect(sweeps: list[tuple[str, Path]], out: Path, add: bool = False) -> Path:
     """runs.csv in ``out`` from (kind, sweep folder) pairs: every finished run of each folder's
-    summary.csv, sorted by line and point.  A run given twice (the same line and point) is an error."""
+    summary.csv, sorted by line and point; with ``add``, beside the runs ``out``/runs.csv already
+    holds (sweeps run at another time, whose folders are gone).  A run given twice (the same line
+    and point) is an error."""
     rows = {}
+    existing = out / "runs.csv"
+    if add and existing.exists():
+        with open(existing, newline="") as f:
+            for r in csv.DictReader(f):
+                key = (r["kind"], float(r["mass_ratio"]), int(r["particles"]), float(r["angle"]), float(r["v_imp"]))
+                rows[key] = {k: r[k] for k in RUN_COLUMNS}
     for kind, folder in sweeps:
         with open(folder / "summary.csv", newline="") as f:
             for r in csv.DictReader(f):
