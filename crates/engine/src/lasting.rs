@@ -103,12 +103,6 @@ impl LastingLists {
         self.reference = reference;
     }
 
-    /// Forgets the superset: the next evaluation sorts and searches.
-    pub fn forget(&mut self) {
-        self.reference = None;
-        self.restored = false;
-    }
-
     /// Before an evaluation at hydro step `step`, with `tree` as the last evaluation left it:
     /// whether the superset may serve it — there is one, for these particles, less than
     /// `MAX_AGE` steps old — and then `tree` refitted to `p` (after rebuilding the tree and the
@@ -183,7 +177,7 @@ impl LastingLists {
     }
 
     /// The lists of this evaluation into `lists`, with the density pass into `rho`, `n_sph`,
-    /// `n_2h`: each group's filtered from its superset, or searched where `serves` found its
+    /// `n_2h`: each group's filtered from its superset, or searched where `keeps` found its
     /// skin used up.
     #[allow(clippy::too_many_arguments)]
     pub fn build(&mut self, tree: &Tree, p: &Particles, count_factor: f64, budget: usize, lists: &mut NeighbourLists, rho: &mut [f64], n_sph: &mut [u32], n_2h: &mut [u32]) -> Result<()> {
