@@ -167,3 +167,21 @@ def test_other_orientations_and_later_times_beside_the_lines_runs(tmp_path):
     assert "| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | 1: III (0.60) | 0.30 | Table 1, M_slr < 0.1 M_i |" in text
     # by 30 t_P: M_lr from (1 + 0.1·0.95)/1.1 = 0.99545 to (1 + 0.1·0.98)/1.1 = 0.99818, +0.27 %: final
     assert "| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | 0.995 | 30 t_P | I (0.95) | 0.998 | +0.003 | yes |" in text
+
+
+def test_a_point_run_with_the_far_field_predicted_is_set_beside_the_default_one(tmp_path):
+    """A run with far_prediction at a point that has a default run does not enter the bracket: it is set
+    beside it (here the majority rule judges the two alike, Table 1 not); at a point with only a
+    predicted run, that run is the line's."""
+    _summary(tmp_path / "a", [(45.0, 1.5)], outcome="merging", m_m=0.9, second=0.05, config=True)
+    _summary(tmp_path / "b", [(45.0, 1.5), (45.0, 2.0)], outcome="disruption escaping", m_m=0.7, second=0.3,
+             config=True, far_prediction=True)
+    path = collect([("polytrope", tmp_path / d) for d in "ab"], tmp_path / "out")
+    assert [r["far_prediction"] for r in read_runs(path)] == [False, True, True]
+    text = render(path.parent)
+    # Table 1: merging at 1.5 (the default run), not at 2 (the predicted run, the only one there)
+    assert "| 45° | 1.215 | 1.5 – 2 | > 2 | 1.5 – 2 |" in text
+    # M_lr = 1 + 0.1·(1 − 0.05) = 1.095 against 1 + 0.1·(1 − 0.3) = 1.07: −2.28 %
+    assert ("| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | III (0.70) | -0.200 | -0.0228 | "
+            "Table 1, M_slr < 0.1 M_i | 10 → 10 |") in text
+    assert "2 runs (1 of them with the far field predicted)" in text

@@ -42,14 +42,17 @@ REMNANT_COLUMNS = ("M_lr", "M_slr", "xi_lr", "xi_slr", "iron_lr", "iron_slr", "s
 #: LS2012's largest remnant over M_tot, with perfect merging judged against V'_esc (LS2012 eq. 55)
 #: and against the mutual v_esc (``_mutual``; `scaling_laws.predict`'s merging_speed)
 LAW_COLUMNS = ("ls2012", "sl2012", "M_lr_ls2012", "ls2012_mutual", "sl2012_mutual", "M_lr_ls2012_mutual")
-#: the columns of runs.csv from the run's configuration: the orientation of its lattices (the seed) and
-#: its end time [t_P]; a line's brackets take the runs at seed 0 and the default end time, the others
-#: say how far an outcome moves with the orientation and with a later analysis
-RUN_SETTINGS = ("seed", "t_end")
+#: the columns of runs.csv from the run's configuration: the orientation of its lattices (the seed), its
+#: end time [t_P] and whether its far field was predicted between evaluations (``far_prediction``;
+#: docs/engine.md: a layered run without it takes gravity on every hydro step); a line's brackets take
+#: the runs at seed 0 and the default end time, gravity every step where a point has both, the others
+#: say how far an outcome moves with the orientation, a later analysis and the far field's integration
+RUN_SETTINGS = ("seed", "t_end", "far_prediction")
 COLUMNS = RUN_COLUMNS + REMNANT_COLUMNS + LAW_COLUMNS + RUN_SETTINGS
 #: the runs' default end time [t_P] and seed (`protoimpact.config.RunConfig`)
 DEFAULT_T_END = RunConfig().t_end
 DEFAULT_SEED = RunConfig().seed
+DEFAULT_FAR_PREDICTION = RunConfig().far_prediction
 #: the fraction of the impactor that must merge under the majority rule
 MAJORITY = 0.5
 #: the second-largest remnant's mass, over M_i, below which a run merges under the rule (c) of
@@ -88,21 +91,32 @@ def laws(config: RunConfig) -> dict[str, str]:
 
 def _run_details(run: Path | None) -> dict[str, str]:
     """The columns a run's folder gives beyond its summary row (empty where it is gone)."""
-    out = dict.fromkeys(REMNANT_COLUMNS + LAW_COLUMNS, "") | {"seed": str(DEFAULT_SEED), "t_end": f"{DEFAULT_T_END:g}"}
+    out = dict.fromkeys(REMNANT_COLUMNS + LAW_COLUMNS, "") | _settings(RunConfig())
     if run is None:
         return out
     if (run / "analysis.json").exists():
         out |= remnants(json.loads((run / "analysis.json").read_text()))
     if (run / "config.toml").exists():
         config = load_config(run / "config.toml")
-        out |= laws(config) | {"seed": str(config.seed), "t_end": f"{config.t_end:g}"}
+        out |= laws(config) | _settings(config)
     return out
 
 
+def _settings(config: RunConfig) -> dict[str, str]:
+    """The `RUN_SETTINGS` of a run as runs.csv writes them."""
+    return {"seed": str(config.seed), "t_end": f"{config.t_end:g}", "far_prediction": str(config.far_prediction).lower()}
+
+
+def _predicted(text: str | None) -> bool:
+    """runs.csv's far_prediction (empty in rows collected before it was a column: the default)."""
+    return text == "true" if text else DEFAULT_FAR_PREDICTION
+
+
 def _key(r: dict) -> tuple:
-    """A run's identity in runs.csv: its line, point, seed and end time."""
+    """A run's identity in runs.csv: its line, point, seed, end time and far field."""
     return (r["kind"], float(r["mass_ratio"]), int(r["particles"]), float(r["angle"]), float(r["v_imp"]),
-            int(r.get("seed") or DEFAULT_SEED), float(r.get("t_end") or DEFAULT_T_END))
+            int(r.get("seed") or DEFAULT_SEED), float(r.get("t_end") or DEFAULT_T_END),
+            _predicted(r.get("far_prediction")))
 
 
 def collect(sweeps: list[tuple[str, Path]], out: Path, add: bool = False) -> Path:
@@ -127,7 +141,8 @@ def collect(sweeps: list[tuple[str, Path]], out: Path, add: bool = False) -> Pat
                        "angle": f"{theta:g}", "v_imp": f"{v_imp:g}", **{k: r[k] for k in RUN_COLUMNS[5:]},
                        **_run_details(folder / "runs" / r["folder"] if r.get("folder") else None)}
                 if _key(row) in rows:
-                    raise ValueError(f"{folder}: the run at θ = {theta}°, V_i = {v_imp} v_esc is given twice")
+                    raise ValueError(f"{folder}: the run at θ = {theta}°, V_i = {v_imp} v_esc (seed {row['seed']}, "
+                                     f"to {row['t_end']} t_P) is given twice")
                 rows[_key(row)] = row
     out.mkdir(parents=True, exist_ok=True)
     path = out / "runs.csv"
@@ -147,7 +162,8 @@ def read_runs(path: Path) -> list[dict]:
         return [{**r, "mass_ratio": float(r["mass_ratio"]), "particles": int(r["particles"]), "angle": float(r["angle"]),
                  "v_imp": float(r["v_imp"]), "M_m": float(r["M_m"]),
                  **{k: number(r.get(k)) for k in REMNANT_COLUMNS + LAW_COLUMNS if k.startswith(("M_", "xi_", "iron_"))},
-                 "seed": int(r.get("seed") or DEFAULT_SEED), "t_end": float(r.get("t_end") or DEFAULT_T_END)}
+                 "seed": int(r.get("seed") or DEFAULT_SEED), "t_end": float(r.get("t_end") or DEFAULT_T_END),
+                 "far_prediction": _predicted(r.get("far_prediction"))}
                 for r in csv.DictReader(f)]
 
 
@@ -303,8 +319,16 @@ RUNNING = ["## Running the plane", "",
 
 
 def default_runs(runs: list[dict]) -> list[dict]:
-    """The runs at the default seed and end time: the ones the lines' brackets are made of."""
-    return [r for r in runs if r["seed"] == DEFAULT_SEED and r["t_end"] == DEFAULT_T_END]
+    """The runs the lines' brackets are made of: at the default seed and end time, one a point — the one
+    with the default far field where a point was run with both (`_far_fields` sets them side by side)."""
+    chosen = {}
+    for r in runs:
+        if r["seed"] == DEFAULT_SEED and r["t_end"] == DEFAULT_T_END:
+            known = chosen.get(_point_key(r))
+            if known is None or (known["far_prediction"] != DEFAULT_FAR_PREDICTION
+                                 and r["far_prediction"] == DEFAULT_FAR_PREDICTION):
+                chosen[_point_key(r)] = r
+    return [r for r in runs if chosen.get(_point_key(r)) is r]
 
 
 def _point_key(r: dict) -> tuple:
@@ -315,13 +339,47 @@ def _cell(r: dict) -> str:
     return f"{PHASE_OF_STATE[r['outcome']]} ({r['M_m']:.2f})"
 
 
+def _disagreement(group: list[dict]) -> tuple[float, list[str]]:
+    """The spread of M_m over runs of one point, and the definitions (`RULES`) that judge them unlike."""
+    spread = max(r["M_m"] for r in group) - min(r["M_m"] for r in group)
+    return spread, [name for name, rule in RULES.items() if len({rule(r) for r in group}) > 1]
+
+
+def _far_fields(runs: list[dict]) -> list[str]:
+    """Each point run with the far field predicted beside its run with the default far field (a layered
+    run's gravity on every hydro step, a polytrope's far-field impulses)."""
+    base = {_point_key(r): r for r in default_runs(runs)}
+    other = [r for r in runs if r["seed"] == DEFAULT_SEED and r["t_end"] == DEFAULT_T_END
+             and _point_key(r) in base and r is not base[_point_key(r)]]
+    if not other:
+        return []
+    out = ["## The far field predicted", "",
+           "The same points run with `far_prediction = true` (docs/engine.md: the far field in every hydro kick,",
+           "predicted on the line through its last two evaluations), beside the run with the default far field",
+           "that the line's brackets take (a layered run's gravity whole on every hydro step, a polytrope's",
+           "impulses every far_ratio steps): each run's phase and M_m/M_i, the",
+           "largest remnant's relative change, the definitions that judge the two unlike, and the wall times.", "",
+           "| bodies | M_i/M_t | N | θ | V_i | default far field | predicted | ΔM_m | ΔM_lr/M_lr | verdict differs under | wall [s] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(other, key=_point_key):
+        b = base[_point_key(r)]
+        _, differ = _disagreement([b, r])
+        change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
+        kind, q, n, a, v = _point_key(r)
+        out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {_cell(b)} | {_cell(r)} | {r['M_m'] - b['M_m']:+.3f} | "
+                   f"{'—' if change is None else f'{change:+.4f}'} | {', '.join(differ) or 'none'} | "
+                   f"{float(b['wall_time_s']):.0f} → {float(r['wall_time_s']):.0f} |")
+    return out + [""]
+
+
 def _orientations(runs: list[dict]) -> list[str]:
     """Each point run at other seeds beside its seed-0 run: phases, M_m and the spread, and whether the
     three definitions judge every orientation alike."""
     base = {_point_key(r): r for r in default_runs(runs)}
     others = defaultdict(list)
     for r in runs:
-        if r["seed"] != DEFAULT_SEED and r["t_end"] == DEFAULT_T_END:
+        same_far_field = r["far_prediction"] == base.get(_point_key(r), r)["far_prediction"]
+        if r["seed"] != DEFAULT_SEED and r["t_end"] == DEFAULT_T_END and same_far_field:
             others[_point_key(r)].append(r)
     if not others:
         return []
@@ -336,8 +394,7 @@ def _orientations(runs: list[dict]) -> list[str]:
             continue
         kind, q, n, a, v = key
         group = [base[key]] + sorted(others[key], key=lambda r: r["seed"])
-        spread = max(r["M_m"] for r in group) - min(r["M_m"] for r in group)
-        differ = [name for name, rule in RULES.items() if len({rule(r) for r in group}) > 1]
+        spread, differ = _disagreement(group)
         seeds = ", ".join(f"{r['seed']}: {_cell(r)}" for r in group[1:])
         out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {_cell(group[0])} | {seeds} | {spread:.2f} | "
                    f"{', '.join(differ) or 'none'} |")
@@ -347,7 +404,8 @@ def _orientations(runs: list[dict]) -> list[str]:
 def _finality(runs: list[dict]) -> list[str]:
     """Each point run on to a later end time beside its run to the default one."""
     base = {_point_key(r): r for r in default_runs(runs)}
-    later = [r for r in runs if r["t_end"] != DEFAULT_T_END and r["seed"] == DEFAULT_SEED and _point_key(r) in base]
+    later = [r for r in runs if r["t_end"] != DEFAULT_T_END and r["seed"] == DEFAULT_SEED and _point_key(r) in base
+             and r["far_prediction"] == base[_point_key(r)]["far_prediction"]]
     if not later:
         return []
     out = ["## Finality", "",
@@ -422,6 +480,8 @@ def render(folder: Path) -> str:
         out += _run_table(rs, REMNANT_TABLE)
         out += _run_table(rs, LAWS_TABLE)
         wall = sum(float(r["wall_time_s"]) for r in rs)
-        out += ["", f"{len(rs)} runs, {wall / 3600:.1f} h of wall time in all (2 cores, shared with other work as they ran).", ""]
-    out += _orientations(every) + _finality(every) + RUNNING
+        predicted = sum(r["far_prediction"] for r in rs)
+        far = f" ({predicted} of them with the far field predicted)" if predicted else ""
+        out += ["", f"{len(rs)} runs{far}, {wall / 3600:.1f} h of wall time in all (2 cores, shared with other work as they ran).", ""]
+    out += _orientations(every) + _finality(every) + _far_fields(every) + RUNNING
     return "\n".join(out)
