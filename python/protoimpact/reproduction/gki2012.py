@@ -26,6 +26,7 @@ from pathlib import Path
 from ..analysis.outcome import KIND_OF_STATE, PHASE_OF_STATE
 from ..analysis.snapshot_analysis import second_largest_remnant
 from ..config import RunConfig, load_config
+from .gki2012_plan import plan, plan_section
 from ..scaling_laws import gki_critical_velocity, gki_fitted, impact_angle, impact_speed_ratio, predict_encounter
 
 __all__ = ["RUN_COLUMNS", "collect", "read_runs", "bracket", "render"]
@@ -483,5 +484,6 @@ def render(folder: Path) -> str:
         predicted = sum(r["far_prediction"] for r in rs)
         far = f" ({predicted} of them with the far field predicted)" if predicted else ""
         out += ["", f"{len(rs)} runs{far}, {wall / 3600:.1f} h of wall time in all (2 cores, shared with other work as they ran).", ""]
-    out += _orientations(every) + _finality(every) + _far_fields(every) + RUNNING
+    out += _orientations(every) + _finality(every) + _far_fields(every)
+    out += plan_section(plan(lines_of(runs), line_brackets)) + RUNNING
     return "\n".join(out)
