@@ -100,6 +100,9 @@ def test_render_gives_both_definitions_and_gki2012s_value(tmp_path):
     assert "| 45° | 1.215 | 1.25 – 1.5 | 1.5 – 2 | — |" in text
     assert "| 45° | I (0.90) | I (0.90) | III (0.60) | III (0.20) |" in text
     assert "N = 6,600 (N_t = 6,000)" in text
+    # the figure's table: every line of the mass ratio, (a) and (b) side by side
+    assert "| θ | GKI2012 eq. 16 | polytrope, N = 6,600: (a) | (b) |" in text.splitlines()
+    assert "| 45° | 1.215 | 1.25 – 1.5 | 1.5 – 2 |" in text.splitlines()
 
 
 def test_three_definitions_and_the_remnants_of_each_run(tmp_path):

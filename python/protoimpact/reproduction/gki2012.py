@@ -319,6 +319,22 @@ RUNNING = ["## Running the plane", "",
            "costs is its wall time above (two runs at a time on the project's two cores).", ""]
 
 
+def _vcr_table(q: float, lines: dict[tuple[str, int], dict]) -> list[str]:
+    """The figure's numbers at mass ratio ``q``: per θ, eq. 16 and each line's (a) and (b) brackets."""
+    names = [f"{kind}, N = {n:,}" for kind, n in lines]
+    out = ["| θ | GKI2012 eq. 16 | " + " | ".join(f"{name}: (a) | (b)" for name in names) + " |",
+           "|---|---|" + "---|---|" * len(names)]
+    dagger = "" if gki_fitted(q) else " †"
+    for a in sorted({a for brackets in lines.values() for a in brackets}):
+        cells = []
+        for brackets in lines.values():
+            for rule in ("Table 1", "majority"):
+                b = brackets.get(a, {}).get(rule)
+                cells.append("—" if b is None else _bracket_text(*b))
+        out.append(f"| {a:g}° | {gki_critical_velocity(q, math.sin(math.radians(a))):.3f}{dagger} | " + " | ".join(cells) + " |")
+    return out + [""]
+
+
 def default_runs(runs: list[dict]) -> list[dict]:
     """The runs the lines' brackets are made of: at the default seed and end time, one a point — the one
     with the default far field where a point was run with both (`_far_fields` sets them side by side)."""
@@ -458,7 +474,9 @@ def render(folder: Path) -> str:
             "Per mass ratio, GKI2012's eq. 16 and each line's brackets of v_cr under (a) Table 1 (solid, filled",
             "ends) and (b) the majority rule (dashed, open ends); an arrow marks an open bracket (every run",
             "merges, or none does).", ""]
-    out += [f"![v_cr against θ at M_i/M_t = {q:g}](gki2012/figures/{figure_name(q)})" for q in ratios] + [""]
+    for q in ratios:
+        out += [f"![v_cr against θ at M_i/M_t = {q:g}](gki2012/figures/{figure_name(q)})", ""]
+        out += _vcr_table(q, {(kind, n): line_brackets(rs) for (kind, ratio, n), rs in lines_of(runs).items() if ratio == q})
     for (kind, q, n), rs in lines_of(runs).items():
         speeds = sorted({r["v_imp"] for r in rs})
         angles = sorted({r["angle"] for r in rs})
