@@ -185,6 +185,13 @@ def test_a_point_run_with_the_far_field_predicted_is_set_beside_the_default_one(
     # Table 1: merging at 1.5 (the default run), not at 2 (the predicted run, the only one there)
     assert "| 45° | 1.215 | 1.5 – 2 | > 2 | 1.5 – 2 |" in text
     # M_lr = 1 + 0.1·(1 − 0.05) = 1.095 against 1 + 0.1·(1 − 0.3) = 1.07: −2.28 %
-    assert ("| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | III (0.70) | -0.200 | -0.0228 | "
+    assert ("| polytrope | 0.1 | 6,600 | 45° | 1.5 | 0 | I (0.90) | III (0.70) | -0.200 | -0.0228 | "
             "Table 1, M_slr < 0.1 M_i | 10 → 10 |") in text
     assert "2 runs (1 of them with the far field predicted)" in text
+    # at another seed the pair of that seed is set side by side; a predicted run with no partner is not
+    _summary(tmp_path / "c", [(45.0, 1.5)], outcome="merging", m_m=0.8, second=0.05, config=True, seed=1)
+    _summary(tmp_path / "d", [(45.0, 1.5), (30.0, 1.0)], outcome="merging", m_m=0.85, second=0.05, config=True,
+             seed=1, far_prediction=True)
+    text = render(collect([("polytrope", tmp_path / d) for d in "abcd"], tmp_path / "out").parent)
+    assert "| polytrope | 0.1 | 6,600 | 45° | 1.5 | 1 | I (0.80) | I (0.85) | +0.050 | +0.0000 | none | 10 → 10 |" in text
+    assert "| 30° | 1 | 1 |" not in text

@@ -309,7 +309,8 @@ RUNNING = ["## Running the plane", "",
            "protoimpact sweep --mass-ratio 0.2 --angle 30 --v-imp 1.3125,1.6875 --particles 7200 --out S30b",
            "protoimpact sweep --mass-ratio 0.1 --angle 45 --v-imp 1.125 --particles 6600 --seed 1 --out S45s1",
            "protoimpact sweep --mass-ratio 0.1 --angle 45 --v-imp 1.125 --particles 6600 --t-end 30 --out S45t30",
-           "protoimpact sweep ... --target iron:0.3,granite:0.7 --impactor iron:0.3,granite:0.7 --out L",
+           "echo 'far_prediction = true' > far.toml   # layered lines: the far field predicted (1.8x faster)",
+           "protoimpact sweep ... --target iron:0.3,granite:0.7 --impactor iron:0.3,granite:0.7 --config far.toml --out L",
            "python scripts/gki2012.py collect \"polytrope γ = 4:S\" \"polytrope γ = 4:S30b\" ... \"layered iron 0.3 + granite 0.7:L\"",
            "```", "",
            "On a cluster the same sweeps go to a Dask scheduler: start `dask scheduler` on one node and",
@@ -363,29 +364,34 @@ def _disagreement(group: list[dict]) -> tuple[float, list[str]]:
 
 
 def _far_fields(runs: list[dict]) -> list[str]:
-    """Each point run with the far field predicted beside its run with the default far field (a layered
-    run's gravity on every hydro step, a polytrope's far-field impulses)."""
-    base = {_point_key(r): r for r in default_runs(runs)}
-    other = [r for r in runs if r["seed"] == DEFAULT_SEED and r["t_end"] == DEFAULT_T_END
-             and _point_key(r) in base and r is not base[_point_key(r)]]
+    """Each run with the far field predicted beside the run of the same point, seed and end time with
+    the default far field (a layered run's gravity on every hydro step, a polytrope's far-field impulses)."""
+    def key(r: dict) -> tuple:
+        return (_point_key(r), r["seed"], r["t_end"])
+
+    base = {key(r): r for r in runs if r["far_prediction"] == DEFAULT_FAR_PREDICTION}
+    other = [r for r in runs if r["far_prediction"] != DEFAULT_FAR_PREDICTION and key(r) in base]
     if not other:
         return []
     out = ["## The far field predicted", "",
-           "The same points run with `far_prediction = true` (docs/engine.md: the far field in every hydro kick,",
+           "The same runs with `far_prediction = true` (docs/engine.md: the far field in every hydro kick,",
            "predicted on the line through its last two evaluations), beside the run with the default far field",
-           "that the line's brackets take (a layered run's gravity whole on every hydro step, a polytrope's",
-           "impulses every far_ratio steps): each run's phase and M_m/M_i, the",
-           "largest remnant's relative change, the definitions that judge the two unlike, and the wall times.", "",
-           "| bodies | M_i/M_t | N | θ | V_i | default far field | predicted | ΔM_m | ΔM_lr/M_lr | verdict differs under | wall [s] |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in sorted(other, key=_point_key):
-        b = base[_point_key(r)]
+           "(a layered run's gravity whole on every hydro step, a polytrope's impulses every far_ratio steps),",
+           "the one the line's brackets take: each run's phase and M_m/M_i, the largest remnant's relative",
+           "change and the definitions that judge the two unlike.  The wall times were taken on different",
+           "days of a shared machine: a guide, not a measure of speed (docs/engine.md races the two).", "",
+           "| bodies | M_i/M_t | N | θ | V_i | seed | default far field | predicted | ΔM_m | ΔM_lr/M_lr | "
+           "verdict differs under | wall [s] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(other, key=key):
+        b = base[key(r)]
         _, differ = _disagreement([b, r])
         change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
         kind, q, n, a, v = _point_key(r)
-        out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {_cell(b)} | {_cell(r)} | {r['M_m'] - b['M_m']:+.3f} | "
-                   f"{'—' if change is None else f'{change:+.4f}'} | {', '.join(differ) or 'none'} | "
-                   f"{float(b['wall_time_s']):.0f} → {float(r['wall_time_s']):.0f} |")
+        later = "" if r["t_end"] == DEFAULT_T_END else f", to {r['t_end']:g} t_P"
+        out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {r['seed']}{later} | {_cell(b)} | {_cell(r)} | "
+                   f"{r['M_m'] - b['M_m']:+.3f} | {'—' if change is None else f'{change:+.4f}'} | "
+                   f"{', '.join(differ) or 'none'} | {float(b['wall_time_s']):.0f} → {float(r['wall_time_s']):.0f} |")
     return out + [""]
 
 
