@@ -143,3 +143,19 @@ def test_a_range_reads_back_from_the_text_its_messages_write():
     for bad in ("0, 1", "(0 1)", "(a, 1)", "[0, 1, 2]"):
         with pytest.raises(ValueError):
             Range.parse(bad)
+
+
+def test_a_bool_run_key_is_a_flag_and_its_negation():
+    """--far-prediction / --no-far-prediction (a bool read as text would make "false" true); left out,
+    the config file's value stands."""
+    from protoimpact.cli import run_config_from_args
+
+    parser = build_parser()
+    base = ["run", "--x", "0.7", "--particles", "2120"]
+    assert run_config_from_args(parser.parse_args(base + ["--far-prediction"])).far_prediction is True
+    assert run_config_from_args(parser.parse_args(base + ["--no-far-prediction"])).far_prediction is False
+    assert run_config_from_args(parser.parse_args(base)).far_prediction is KEY["far_prediction"].default
+    with pytest.raises(SystemExit):
+        parser.parse_args(base + ["--far-prediction", "false"])
+    sweep = parser.parse_args(["sweep", "--x", "0.5,0.7", "--far-prediction", "--out", "s"])
+    assert sweep.far_prediction is True

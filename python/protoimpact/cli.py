@@ -313,7 +313,7 @@ def cmd_encounter(args: argparse.Namespace) -> int:
 #: `protoimpact run` flags: RunConfig keys (protoimpact.config.RUN_KEYS gives each its type, meaning and
 #: default; flags left out keep the config file's or default value)
 RUN_FLAGS = ("x", "particles", "mass_ratio", "gamma", "vinf", "separation", "t_end", "snapshot_every", "seed",
-             "count", "n_sph", "h_max", "viscosity", "list_skin", "checkpoint_every",
+             "count", "n_sph", "h_max", "viscosity", "list_skin", "far_prediction", "checkpoint_every",
              # layered bodies (SPEC §10), with the flags and defaults of `protoimpact body --layers`
              "target", "impactor", "surface_pressure", "surface_temperature", "t_rho")
 
@@ -324,8 +324,11 @@ def _add_run_flag(parser: argparse.ArgumentParser, key: str) -> None:
 
     k = KEY[key]
     text = k.help(default=False) + " (required unless given by --config)" if key == "x" else k.help()
-    parser.add_argument("--" + key.replace("_", "-"), dest=key, type=k.kind, choices=k.choices, default=None,
-                        help=text)
+    flag = "--" + key.replace("_", "-")
+    if k.kind is bool:  # --key / --no-key: a bool read from text ("false") would be true
+        parser.add_argument(flag, dest=key, action=argparse.BooleanOptionalAction, default=None, help=text)
+        return
+    parser.add_argument(flag, dest=key, type=k.kind, choices=k.choices, default=None, help=text)
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:
