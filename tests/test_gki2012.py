@@ -169,7 +169,8 @@ def test_other_orientations_and_later_times_beside_the_lines_runs(tmp_path):
     # seed 1: Table 1 and (c) M_slr = 0.3 M_i ≥ 0.1 judge otherwise, the majority (0.9, 0.6 > 0.5) alike
     assert "| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | 1: III (0.60) | 0.30 | Table 1, M_slr < 0.1 M_i |" in text
     # by 30 t_P: M_lr from (1 + 0.1·0.95)/1.1 = 0.99545 to (1 + 0.1·0.98)/1.1 = 0.99818, +0.27 %: final
-    assert "| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | 0.995 | 30 t_P | I (0.95) | 0.998 | +0.003 | yes |" in text
+    assert ("| polytrope | 0.1 | 6,600 | 45° | 1.5 | I (0.90) | 0.00 | 0.995 | 30 t_P | I (0.95) | 0.00 | 0.998 | +0.003 | yes |"
+            in text)
 
 
 def test_a_point_run_with_the_far_field_predicted_is_set_beside_the_default_one(tmp_path):

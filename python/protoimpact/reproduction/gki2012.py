@@ -161,7 +161,7 @@ def read_runs(path: Path) -> list[dict]:
 
     with open(path, newline="") as f:
         return [{**r, "mass_ratio": float(r["mass_ratio"]), "particles": int(r["particles"]), "angle": float(r["angle"]),
-                 "v_imp": float(r["v_imp"]), "M_m": float(r["M_m"]),
+                 "v_imp": float(r["v_imp"]), "M_m": float(r["M_m"]), "M_iso": float(r["M_iso"]),
                  **{k: number(r.get(k)) for k in REMNANT_COLUMNS + LAW_COLUMNS if k.startswith(("M_", "xi_", "iron_"))},
                  "seed": int(r.get("seed") or DEFAULT_SEED), "t_end": float(r.get("t_end") or DEFAULT_T_END),
                  "far_prediction": _predicted(r.get("far_prediction"))}
@@ -434,17 +434,21 @@ def _finality(runs: list[dict]) -> list[str]:
         return []
     out = ["## Finality", "",
            f"The same runs analysed at a later time than {DEFAULT_T_END:g} t_P (`--t-end`): phase and M_m/M_i, the",
-           "largest remnant over M_tot, and its relative change; an outcome is final here when its phase and, within",
+           "impactor's mass in isolated particles M_iso/M_i (where an aggregate that returns and breaks up on the",
+           "central body shows: the largest remnant counts aggregates, not isolated particles), the largest",
+           "remnant over M_tot, and its relative change; an outcome is final here when its phase and, within",
            "1 %, its largest remnant stay.", "",
-           f"| bodies | M_i/M_t | N | θ | V_i | at {DEFAULT_T_END:g} t_P | M_lr | later | at that time | M_lr | ΔM_lr/M_lr | final |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           f"| bodies | M_i/M_t | N | θ | V_i | at {DEFAULT_T_END:g} t_P | M_iso | M_lr | later | at that time | M_iso | M_lr | "
+           "ΔM_lr/M_lr | final |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(later, key=lambda r: (_point_key(r), r["t_end"])):
         b = base[_point_key(r)]
         change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
         final = change is not None and r["outcome"] == b["outcome"] and abs(change) < 0.01
         kind, q, n, a, v = _point_key(r)
-        out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {_cell(b)} | {_number(b['M_lr'])} | {r['t_end']:g} t_P | "
-                   f"{_cell(r)} | {_number(r['M_lr'])} | {'—' if change is None else f'{change:+.3f}'} | "
+        out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {_cell(b)} | {b['M_iso']:.2f} | {_number(b['M_lr'])} | "
+                   f"{r['t_end']:g} t_P | {_cell(r)} | {r['M_iso']:.2f} | {_number(r['M_lr'])} | "
+                   f"{'—' if change is None else f'{change:+.3f}'} | "
                    f"{'yes' if final else 'no'} |")
     return out + [""]
 
