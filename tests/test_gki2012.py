@@ -196,3 +196,17 @@ def test_a_point_run_with_the_far_field_predicted_is_set_beside_the_default_one(
     text = render(collect([("polytrope", tmp_path / d) for d in "abcd"], tmp_path / "out").parent)
     assert "| polytrope | 0.1 | 6,600 | 45° | 1.5 | 1 | I (0.80) | I (0.85) | +0.050 | +0.0000 | none | 10 → 10 |" in text
     assert "| 30° | 1 | 1 |" not in text
+
+
+def test_a_bracket_ended_by_a_trapping_run_is_marked(tmp_path):
+    """At 60° nothing merges, the slowest run trapping: '< 1‡'; at 45° the bracket ends at a run that
+    escapes: no mark."""
+    _summary(tmp_path / "a", [(60.0, 1.0)], outcome="trapping", m_m=0.3)
+    _summary(tmp_path / "b", [(45.0, 1.0)], outcome="merging", m_m=0.9)
+    _summary(tmp_path / "c", [(45.0, 1.5), (60.0, 1.5)], outcome="disruption escaping", m_m=0.2)
+    text = render(collect([("polytrope", tmp_path / d) for d in "abc"], tmp_path / "out").parent)
+    lines = text.splitlines()
+    assert "| 60° | 1.076 | < 1‡ | < 1‡ | — |" in lines
+    assert "| 45° | 1.215 | 1 – 1.5 | 1 – 1.5 | — |" in lines
+    # the figure's table at the mass ratio: the same marks
+    assert "| 60° | 1.076 | < 1‡ | < 1‡ |" in lines

@@ -321,18 +321,31 @@ RUNNING = ["## Running the plane", "",
            "costs is its wall time above (two runs at a time on the project's two cores).", ""]
 
 
-def _vcr_table(q: float, lines: dict[tuple[str, int], dict]) -> list[str]:
-    """The figure's numbers at mass ratio ``q``: per θ, eq. 16 and each line's (a) and (b) brackets."""
+#: the mark of a bracket whose first run that does not merge was trapping at the analysis (Finality)
+TRAPPED = "‡"
+
+
+def _bracket_cell(bracket: tuple[float | None, float | None] | None, runs_at_angle: list[dict]) -> str:
+    """A bracket as a table gives it, marked `TRAPPED` where the run that ends it was trapping (phase
+    IV: its impactor bound and coming back; such runs changed by 30 t_P, "Finality")."""
+    if bracket is None:
+        return "—"
+    hi = bracket[1]
+    trapped = any(r["v_imp"] == hi and r["outcome"] == "trapping" for r in runs_at_angle)
+    return _bracket_text(*bracket) + (TRAPPED if trapped else "")
+
+
+def _vcr_table(q: float, lines: dict[tuple[str, int], list[dict]]) -> list[str]:
+    """The figure's numbers at mass ratio ``q``: per θ, eq. 16 and each line's (a) and (b) brackets
+    (``lines``: (kind of body, N) → its runs)."""
     names = [f"{kind}, N = {n:,}" for kind, n in lines]
     out = ["| θ | GKI2012 eq. 16 | " + " | ".join(f"{name}: (a) | (b)" for name in names) + " |",
            "|---|---|" + "---|---|" * len(names)]
     dagger = "" if gki_fitted(q) else " †"
-    for a in sorted({a for brackets in lines.values() for a in brackets}):
-        cells = []
-        for brackets in lines.values():
-            for rule in ("Table 1", "majority"):
-                b = brackets.get(a, {}).get(rule)
-                cells.append("—" if b is None else _bracket_text(*b))
+    brackets = {line: line_brackets(rs) for line, rs in lines.items()}
+    for a in sorted({a for by_angle in brackets.values() for a in by_angle}):
+        cells = [_bracket_cell(brackets[line].get(a, {}).get(rule), [r for r in rs if r["angle"] == a])
+                 for line, rs in lines.items() for rule in ("Table 1", "majority")]
         out.append(f"| {a:g}° | {gki_critical_velocity(q, math.sin(math.radians(a))):.3f}{dagger} | " + " | ".join(cells) + " |")
     return out + [""]
 
@@ -484,10 +497,11 @@ def render(folder: Path) -> str:
     out += ["## v_cr against θ", "",
             "Per mass ratio, GKI2012's eq. 16 and each line's brackets of v_cr under (a) Table 1 (solid, filled",
             "ends) and (b) the majority rule (dashed, open ends); an arrow marks an open bracket (every run",
-            "merges, or none does).", ""]
+            "merges, or none does).  In the tables ‡ marks a bracket ended by a run that was trapping at 14.3 t_P",
+            "(phase IV, the impactor bound and coming back), whose outcome a later analysis can change (Finality).", ""]
     for q in ratios:
         out += [f"![v_cr against θ at M_i/M_t = {q:g}](gki2012/figures/{figure_name(q)})", ""]
-        out += _vcr_table(q, {(kind, n): line_brackets(rs) for (kind, ratio, n), rs in lines_of(runs).items() if ratio == q})
+        out += _vcr_table(q, {(kind, n): rs for (kind, ratio, n), rs in lines_of(runs).items() if ratio == q})
     for (kind, q, n), rs in lines_of(runs).items():
         speeds = sorted({r["v_imp"] for r in rs})
         angles = sorted({r["angle"] for r in rs})
@@ -504,7 +518,7 @@ def render(folder: Path) -> str:
         out += ["", "| θ | GKI2012 eq. 16 | v_cr, (a) Table 1 | v_cr, (b) majority | v_cr, (c) M_slr < 0.1 M_i |",
                 "|---|---|---|---|---|"]
         for a, by_rule in line_brackets(rs).items():
-            brackets = [_bracket_text(*by_rule[rule]) if by_rule[rule] is not None else "—" for rule in RULES]
+            brackets = [_bracket_cell(by_rule[rule], [r for r in rs if r["angle"] == a]) for rule in RULES]
             gki = gki_critical_velocity(q, math.sin(math.radians(a)))
             out.append(f"| {a:g}° | {gki:.3f}{dagger} | " + " | ".join(brackets) + " |")
         out += _run_table(rs, REMNANT_TABLE)
