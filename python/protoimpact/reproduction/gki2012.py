@@ -46,7 +46,7 @@ LAW_COLUMNS = ("ls2012", "sl2012", "M_lr_ls2012", "ls2012_mutual", "sl2012_mutua
 #: the columns of runs.csv from the run's configuration: the orientation of its lattices (the seed), its
 #: end time [t_P] and whether its far field was predicted between evaluations (``far_prediction``;
 #: docs/engine.md: a layered run without it takes gravity on every hydro step); a line's brackets take
-#: the runs at seed 0 and the default end time, gravity every step where a point has both, the others
+#: the runs at seed 0 and the default end time, the default far field where a point has both, the others
 #: say how far an outcome moves with the orientation, a later analysis and the far field's integration
 RUN_SETTINGS = ("seed", "t_end", "far_prediction")
 COLUMNS = RUN_COLUMNS + REMNANT_COLUMNS + LAW_COLUMNS + RUN_SETTINGS
@@ -143,7 +143,7 @@ def collect(sweeps: list[tuple[str, Path]], out: Path, add: bool = False) -> Pat
                        **_run_details(folder / "runs" / r["folder"] if r.get("folder") else None)}
                 if _key(row) in rows:
                     raise ValueError(f"{folder}: the run at θ = {theta}°, V_i = {v_imp} v_esc (seed {row['seed']}, "
-                                     f"to {row['t_end']} t_P) is given twice")
+                                     f"to {row['t_end']} t_P, far_prediction {row['far_prediction']}) is given twice")
                 rows[_key(row)] = row
     out.mkdir(parents=True, exist_ok=True)
     path = out / "runs.csv"
@@ -327,7 +327,7 @@ TRAPPED = "‡"
 
 def _bracket_cell(bracket: tuple[float | None, float | None] | None, runs_at_angle: list[dict]) -> str:
     """A bracket as a table gives it, marked `TRAPPED` where the run that ends it was trapping (phase
-    IV: its impactor bound and coming back; such runs changed by 30 t_P, "Finality")."""
+    IV: its impactor bound and coming back, whose outcome a later analysis can change: "Finality")."""
     if bracket is None:
         return "—"
     hi = bracket[1]
