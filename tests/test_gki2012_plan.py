@@ -69,3 +69,7 @@ def test_plan_counts_pairs_done_and_what_is_left():
     check = next(r for r in plan({("k", 0.1, 6600): runs, ("k", 0.1, 22_000): fine}, line_brackets)
                  if r["mass_ratio"] is None)
     assert (check["pairs_run"], check["runs"]) == (1, 6)
+    # a predicted run beside the brackets' runs sets the cost where given among every run
+    faster = runs + [_run(45, 1.125, True, wall=50.0, predicted=True)]
+    q01 = next(r for r in plan({("k", 0.1, 6600): runs}, line_brackets, faster) if r["mass_ratio"] == 0.1)
+    assert q01["hours"] == pytest.approx(30 * 50.0 / 2 / 3600)

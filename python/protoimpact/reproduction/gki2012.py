@@ -528,5 +528,5 @@ def render(folder: Path) -> str:
         far = f" ({predicted} of them with the far field predicted)" if predicted else ""
         out += ["", f"{len(rs)} runs{far}, {wall / 3600:.1f} h of wall time in all (2 cores, shared with other work as they ran).", ""]
     out += _orientations(every) + _finality(every) + _far_fields(every)
-    out += plan_section(plan(lines_of(runs), line_brackets)) + RUNNING
+    out += plan_section(plan(lines_of(runs), line_brackets, every)) + RUNNING
     return "\n".join(out)

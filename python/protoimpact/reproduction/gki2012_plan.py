@@ -83,13 +83,17 @@ def _particles(mass_ratio: float, target_particles: int) -> int:
 
 
 def plan(lines: dict[tuple[str, float, int], list[dict]],
-         brackets_of: Callable[[list[dict]], dict[float, dict[str, Bracket | None]]]) -> list[dict]:
+         brackets_of: Callable[[list[dict]], dict[float, dict[str, Bracket | None]]],
+         every: list[dict] | None = None) -> list[dict]:
     """One row per kind of body and mass ratio of the plane, and one per kind for the resolution check:
     pairs run, pairs whose planned brackets are within ±HALF_WIDTH, runs still to do and their hours.
-    ``lines``: (kind, M_i/M_t, N) → runs (`gki2012.lines_of`); ``brackets_of``: `gki2012.line_brackets`."""
+    ``lines``: (kind, M_i/M_t, N) → the runs of the brackets (`gki2012.lines_of`); ``brackets_of``:
+    `gki2012.line_brackets`; ``every``: every run, those beside the brackets' too, for the cost of a
+    run (default: the lines' runs)."""
+    every = [r for rs in lines.values() for r in rs] if every is None else every
     rows = []
     for kind in sorted({k for k, _, _ in lines}):
-        of_kind = [r for (k, _, _), rs in lines.items() if k == kind for r in rs]
+        of_kind = [r for r in every if r["kind"] == kind]
         for q in PLANE_RATIOS:
             n = _particles(q, PLANE_TARGET_PARTICLES)
             runs = lines.get((kind, q, n), [])
@@ -127,7 +131,8 @@ def plan_section(rows: list[dict]) -> list[str]:
            "brackets are done (a line that does not merge at V_i = 1 is done: no impact is slower), and an",
            "estimate of the runs and hours still to go on two cores (`reproduction.gki2012_plan`: a pair not yet",
            f"run counts its {len(BASE_SPEEDS)} starting speeds and the bisections of brackets {UNKNOWN_WIDTH:g} wide; a run's cost",
-           "is scaled as N^(4/3) from the kind's wall times, those with the far field predicted where there are any).", "",
+           "is scaled as N^(4/3) from the kind's wall times, those with the far field predicted where there are any;",
+           "the wall times come from different days of a shared machine, so the hours are a guide).", "",
            "| bodies | M_i/M_t | N | pairs run | pairs done | runs to go | hours to go |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         q = "resolution" if r["mass_ratio"] is None else f"{r['mass_ratio']:g}"
