@@ -22,7 +22,8 @@ def test_bracket_is_the_first_run_that_does_not_merge_and_the_one_before():
     assert bracket([(1.0, True), (3.0, True)]) == (3.0, None)
 
 
-def _summary(folder, points, outcome="merging", m_m=1.0, mass_ratio=0.1, second=None, config=False, **settings):
+def _summary(folder, points, outcome="merging", m_m=1.0, mass_ratio=0.1, second=None, config=False, particles=6600,
+             **settings):
     """A sweep's summary.csv with one row per (θ, V_i); with ``second`` (the second remnant's mass
     over M_i), each run's analysis.json as well: M_t = 1, M_i = ``mass_ratio``, a largest remnant of
     M_t + M_i − M_slr with 30 % iron and one escaping aggregate of M_slr with 60 %; with ``config``,
@@ -40,8 +41,8 @@ def _summary(folder, points, outcome="merging", m_m=1.0, mass_ratio=0.1, second=
             if config:
                 (folder / "runs" / run).mkdir(parents=True)
                 (folder / "runs" / run / "config.toml").write_text(
-                    dump_toml(RunConfig(x=x, mass_ratio=mass_ratio, vinf=w_inf, particles=6600, **settings)))
-            w.writerow({"x": repr(x), "mass_ratio": mass_ratio, "vinf": repr(w_inf), "gamma": 4.0, "particles": 6600,
+                    dump_toml(RunConfig(x=x, mass_ratio=mass_ratio, vinf=w_inf, particles=particles, **settings)))
+            w.writerow({"x": repr(x), "mass_ratio": mass_ratio, "vinf": repr(w_inf), "gamma": 4.0, "particles": particles,
                         "status": "done", "outcome": outcome, "M_m": m_m, "M_b": 0, "M_e": 0, "M_iso": 0,
                         "largest_mass": 0, "steps": 100, "wall_time_s": 10.0, "folder": run})
             if second is not None:
@@ -210,3 +211,14 @@ def test_a_bracket_ended_by_a_trapping_run_is_marked(tmp_path):
     assert "| 45° | 1.215 | 1 – 1.5 | 1 – 1.5 | — |" in lines
     # the figure's table at the mass ratio: the same marks
     assert "| 60° | 1.076 | < 1‡ | < 1‡ |" in lines
+
+
+def test_points_at_more_particles_beside_the_planes(tmp_path):
+    """The resolution check: a point at N = 22,000 beside the same point at the line's 6,600."""
+    _summary(tmp_path / "a", [(45.0, 1.5)], outcome="merging", m_m=0.9, second=0.05)
+    _summary(tmp_path / "b", [(45.0, 1.5)], outcome="disruption escaping", m_m=0.7, second=0.3, particles=22_000)
+    text = render(collect([("polytrope", tmp_path / d) for d in "ab"], tmp_path / "out").parent)
+    # M_lr from 1.095 to 1.07 of 1.1 (as above): −2.28 %; Table 1 and (c) judge them unlike
+    assert ("| polytrope | 0.1 | 45° | 1.5 | 6,600 | I (0.90) | 22,000 | III (0.70) | -0.0228 | Table 1, M_slr < 0.1 M_i |"
+            in text.splitlines())
+    assert "N = 22,000 (N_t = 20,000)" in text

@@ -409,6 +409,33 @@ def _far_fields(runs: list[dict]) -> list[str]:
     return out + [""]
 
 
+def _resolution(runs: list[dict]) -> list[str]:
+    """Each point run at more particles beside the same point at the line's fewest (the plane's N)."""
+    def point(r: dict) -> tuple:
+        return (r["kind"], r["mass_ratio"], r["angle"], r["v_imp"])
+
+    fewest = {}
+    for r in runs:
+        if point(r) not in fewest or r["particles"] < fewest[point(r)]["particles"]:
+            fewest[point(r)] = r
+    finer = [r for r in runs if r is not fewest[point(r)]]
+    if not finer:
+        return []
+    out = ["## Resolution", "",
+           "The same points with more particles, beside the line's fewest (seed 0, to 14.3 t_P): each run's phase",
+           "and M_m/M_i, the largest remnant's relative change, and the definitions that judge the two unlike.", "",
+           "| bodies | M_i/M_t | θ | V_i | N | phase (M_m) | N | phase (M_m) | ΔM_lr/M_lr | verdict differs under |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(finer, key=lambda r: (point(r), r["particles"])):
+        b = fewest[point(r)]
+        _, differ = _disagreement([b, r])
+        change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
+        kind, q, a, v = point(r)
+        out.append(f"| {kind} | {q:g} | {a:g}° | {v:g} | {b['particles']:,} | {_cell(b)} | {r['particles']:,} | {_cell(r)} | "
+                   f"{'—' if change is None else f'{change:+.4f}'} | {', '.join(differ) or 'none'} |")
+    return out + [""]
+
+
 def _orientations(runs: list[dict]) -> list[str]:
     """Each point run at other seeds beside its seed-0 run: phases, M_m and the spread, and whether the
     three definitions judge every orientation alike."""
@@ -527,6 +554,6 @@ def render(folder: Path) -> str:
         predicted = sum(r["far_prediction"] for r in rs)
         far = f" ({predicted} of them with the far field predicted)" if predicted else ""
         out += ["", f"{len(rs)} runs{far}, {wall / 3600:.1f} h of wall time in all (2 cores, shared with other work as they ran).", ""]
-    out += _orientations(every) + _finality(every) + _far_fields(every)
+    out += _resolution(runs) + _orientations(every) + _finality(every) + _far_fields(every)
     out += plan_section(plan(lines_of(runs), line_brackets, every)) + RUNNING
     return "\n".join(out)
