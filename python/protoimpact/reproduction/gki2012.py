@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..analysis.outcome import KIND_OF_STATE, PHASE_OF_STATE
 from ..analysis.snapshot_analysis import second_largest_remnant
-from ..config import RunConfig, load_config
+from ..config import RunConfig, load_config, particle_split
 from .gki2012_plan import plan, plan_section
 from ..scaling_laws import gki_critical_velocity, gki_fitted, impact_angle, impact_speed_ratio, predict_encounter
 
@@ -371,6 +371,13 @@ def _cell(r: dict) -> str:
     return f"{PHASE_OF_STATE[r['outcome']]} ({r['M_m']:.2f})"
 
 
+def _lr_change(base: dict, other: dict) -> float | None:
+    """The largest remnant's relative change from run ``base`` to run ``other`` (None where either lacks it)."""
+    if other["M_lr"] is None or not base["M_lr"]:
+        return None
+    return (other["M_lr"] - base["M_lr"]) / base["M_lr"]
+
+
 def _disagreement(group: list[dict]) -> tuple[float, list[str]]:
     """The spread of M_m over runs of one point, and the definitions (`RULES`) that judge them unlike."""
     spread = max(r["M_m"] for r in group) - min(r["M_m"] for r in group)
@@ -400,7 +407,7 @@ def _far_fields(runs: list[dict]) -> list[str]:
     for r in sorted(other, key=key):
         b = base[key(r)]
         _, differ = _disagreement([b, r])
-        change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
+        change = _lr_change(b, r)
         kind, q, n, a, v = _point_key(r)
         later = "" if r["t_end"] == DEFAULT_T_END else f", to {r['t_end']:g} t_P"
         out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {r['seed']}{later} | {_cell(b)} | {_cell(r)} | "
@@ -429,7 +436,7 @@ def _resolution(runs: list[dict]) -> list[str]:
     for r in sorted(finer, key=lambda r: (point(r), r["particles"])):
         b = fewest[point(r)]
         _, differ = _disagreement([b, r])
-        change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
+        change = _lr_change(b, r)
         kind, q, a, v = point(r)
         out.append(f"| {kind} | {q:g} | {a:g}° | {v:g} | {b['particles']:,} | {_cell(b)} | {r['particles']:,} | {_cell(r)} | "
                    f"{'—' if change is None else f'{change:+.4f}'} | {', '.join(differ) or 'none'} |")
@@ -483,7 +490,7 @@ def _finality(runs: list[dict]) -> list[str]:
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(later, key=lambda r: (_point_key(r), r["t_end"])):
         b = base[_point_key(r)]
-        change = (r["M_lr"] - b["M_lr"]) / b["M_lr"] if r["M_lr"] is not None and b["M_lr"] else None
+        change = _lr_change(b, r)
         final = change is not None and r["outcome"] == b["outcome"] and abs(change) < 0.01
         kind, q, n, a, v = _point_key(r)
         out.append(f"| {kind} | {q:g} | {n:,} | {a:g}° | {v:g} | {_cell(b)} | {b['M_iso']:.2f} | {_number(b['M_lr'])} | "
@@ -533,7 +540,7 @@ def render(folder: Path) -> str:
         speeds = sorted({r["v_imp"] for r in rs})
         angles = sorted({r["angle"] for r in rs})
         at = {(r["angle"], r["v_imp"]): r for r in rs}
-        n_t = int(round(n / (1.0 + q)))
+        n_t = particle_split(n, q)[0]
         out += [f"## {kind}, M_i/M_t = {q:g}, N = {n:,} (N_t = {n_t:,})", "",
                 "| θ | " + " | ".join(f"V_i = {v:g}" for v in speeds) + " |",
                 "|---|" + "---|" * len(speeds)]

@@ -14,6 +14,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from ..config import RunConfig
+from ..sweep.plan import line_particles
+
 __all__ = ["PLANE_RATIOS", "PLANE_ANGLES", "BASE_SPEEDS", "bisections", "run_cost", "plan", "plan_section"]
 
 #: the plane the issue asks for: mass ratios, impact angles [°] and the speeds [v_esc] run at every pair
@@ -79,7 +82,8 @@ def run_cost(runs: list[dict], particles: int) -> float:
 
 
 def _particles(mass_ratio: float, target_particles: int) -> int:
-    return int(round(target_particles * (1.0 + mass_ratio)))
+    """N of a line with ``target_particles`` at ``mass_ratio`` (as `protoimpact sweep` sizes its lines)."""
+    return line_particles(target_particles, mass_ratio, RunConfig().n_sph)
 
 
 def plan(lines: dict[tuple[str, float, int], list[dict]],
